@@ -1,0 +1,335 @@
+"""`python -m bench`: generate the meshes, time every tool, print (and optionally publish) tables.
+
+One command so that anyone can reproduce the published numbers on their own machine, and so a
+smoke test (`python -m bench --quick --no-peers`) can keep the harness itself from rotting.
+The harness never fails because a tool failed: that is a result. It exits non-zero only on its
+own errors, or with `--strict` when some tool contradicted the construction.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from bench import measure, meshes, report
+from bench.run import (
+    Job,
+    Measurement,
+    batch_jobs,
+    check_batch,
+    check_single,
+    single_file_jobs,
+    time_jobs,
+)
+from bench.tools import available as tool_available
+from bench.tools import make_tools, versions
+
+BENCH = Path(__file__).resolve().parent
+REPO = BENCH.parent
+DEFAULT_SIZES = "10k,100k,1M"
+PEERS = ("admesh", "trimesh", "pymeshlab", "open3d")
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        prog="python -m bench",
+        description="Time meshcheck against its peers on meshes of known topology.",
+    )
+    p.add_argument("--sizes", default=DEFAULT_SIZES, help="torus sizes, e.g. 10k,100k,1M,4M,10M")
+    p.add_argument("--formats", default="stl,ply", help="file formats of the torus cases")
+    p.add_argument("-n", "--repeat", type=int, default=3, help="runs per tool and case (best of N)")
+    p.add_argument(
+        "--tools",
+        default=None,
+        help="comma list from floor,meshcheck,admesh,trimesh,pymeshlab,open3d (default: all)",
+    )
+    p.add_argument("--no-peers", action="store_true", help="only floor and meshcheck")
+    p.add_argument("--batch-files", type=int, default=2000, help="files in the batch folder")
+    p.add_argument("--no-batch", action="store_true", help="skip the batch-folder case")
+    p.add_argument(
+        "--jobs",
+        default="-j1,-j2",
+        help="meshcheck parallelism flags for the batch case (comma list)",
+    )
+    p.add_argument("--quick", action="store_true", help="smoke test: 10k only, N=1, no batch")
+    p.add_argument("--python", default=sys.executable, help="interpreter for meshcheck")
+    p.add_argument(
+        "--peer-python", default=None, help="interpreter for floor/trimesh/... (default --python)"
+    )
+    p.add_argument("--cache", type=Path, default=BENCH / ".cache", help="where meshes go")
+    p.add_argument("--timeout", type=float, default=900.0, help="seconds before a run is killed")
+    p.add_argument("--json", type=Path, default=None, help="raw results (default CACHE/last.json)")
+    p.add_argument(
+        "--rss",
+        choices=("auto", "gnu-time", "launcher"),
+        default="auto",
+        help="how peak RSS is read (see bench/measure.py)",
+    )
+    p.add_argument("--write-docs", action="store_true", help="write docs/benchmarks.md")
+    p.add_argument("--strict", action="store_true", help="exit 1 if any tool answered wrongly")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.sizes, args.repeat = "10k", 1
+        if "--batch-files" not in (argv if argv is not None else sys.argv[1:]):
+            args.no_batch = True
+    args.peer_python = args.peer_python or args.python
+    if args.repeat < 1:
+        p.error("--repeat must be at least 1")
+    return args
+
+
+def select_tools(args: argparse.Namespace, log) -> list:
+    """The tools that were asked for and can run here; say why others are skipped."""
+    tools = make_tools(args.python, args.peer_python)
+    names = [t.name for t in tools]
+    if args.tools:
+        wanted = [w.strip() for w in args.tools.split(",") if w.strip()]
+        unknown = set(wanted) - set(names)
+        if unknown:
+            raise SystemExit(f"unknown tool(s): {', '.join(sorted(unknown))}; known: {names}")
+    else:
+        wanted = names
+    if args.no_peers:
+        wanted = [w for w in wanted if w not in PEERS]
+    chosen = []
+    for t in tools:
+        if t.name not in wanted:
+            continue
+        ok, why = tool_available(t, args.peer_python)
+        if ok:
+            chosen.append(t)
+        else:
+            log(f"  skipping {t.name}: {why}")
+    return chosen
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+
+    def log(msg: str) -> None:
+        print(msg, flush=True)
+
+    t_start = time.perf_counter()
+    measure.force_rss_method(args.rss)
+    facts = report.machine_facts(REPO)
+    facts["peak RSS via"] = measure.rss_method()
+    log(
+        f"meshcheck bench — {facts['date']}, {facts['nproc']} cpu, {facts['memory']}, "
+        f"{facts['cpu']}"
+    )
+    tools = select_tools(args, log)
+    log("  tools: " + ", ".join(t.name for t in tools))
+    vers = versions(args.peer_python, args.python, REPO)
+    log("  versions: " + ", ".join(f"{k} {v}" for k, v in vers.items()))
+
+    sizes = [meshes.parse_size(s) for s in args.sizes.split(",") if s.strip()]
+    formats = tuple(f.strip().lower() for f in args.formats.split(",") if f.strip())
+    bad = set(formats) - {"stl", "ply"}
+    if bad:
+        raise SystemExit(f"unknown format(s): {', '.join(sorted(bad))}")
+
+    log(f"\n== meshes (cache: {args.cache})")
+    cases = [m for n in sizes for m in meshes.torus_case(args.cache, n, formats, log=log)]
+    batch = None
+    if not args.no_batch and args.batch_files > 0:
+        batch = meshes.batch_case(args.cache, args.batch_files, log=log)
+
+    log(f"\n== single files, best of {args.repeat}")
+    single: list[Measurement] = []
+    profiles: dict[str, dict[str, float]] = {}
+    timings_supported = True
+    mc_tool = next((t for t in tools if t.name == "meshcheck"), None)
+    for mesh in cases:
+        got = time_jobs(
+            single_file_jobs(tools, mesh),
+            case=mesh.label,
+            fmt=mesh.fmt,
+            repeat=args.repeat,
+            cwd=REPO,
+            timeout=args.timeout,
+            check=check_single(mesh.expected),
+            log=log,
+        )
+        single += got
+        mc = next((m for m in got if m.tool == "meshcheck"), None)
+        if mc_tool and mc and mc.ok and timings_supported:
+            argv = mc_tool.argv(mesh.path)
+            job = Job(mc_tool, "meshcheck --timings", [*argv[:-1], "--timings", argv[-1]])
+            (prof,) = time_jobs(
+                [job],
+                case=mesh.label,
+                fmt=mesh.fmt,
+                repeat=1,
+                cwd=REPO,
+                timeout=args.timeout,
+                check=lambda m, a: None,
+                log=log,
+            )
+            stages = (prof.answers or {}).get("timings")
+            if prof.ok and stages:
+                profiles[f"{mesh.fmt} {mesh.label}"] = stages
+            else:
+                timings_supported = False
+                log("    (no `timings` object from meshcheck --timings; skipping stage profiles)")
+
+    batch_ms: list[Measurement] = []
+    batch_single: dict[str, Measurement] = {}
+    if batch is not None:
+        folder, expected = batch
+        label = f"batch {len(expected)}"
+        log(f"\n== batch folder {folder.name}: {len(expected)} files, best of {args.repeat}")
+        flags = tuple(j.strip() for j in args.jobs.split(",") if j.strip())
+        batch_ms = time_jobs(
+            batch_jobs(tools, folder, flags),
+            case=label,
+            fmt="stl",
+            repeat=args.repeat,
+            cwd=REPO,
+            timeout=args.timeout,
+            check=check_batch(expected),
+            log=log,
+        )
+        mc_batch = [m for m in batch_ms if m.tool.startswith("meshcheck")]
+        if mc_batch and not any(m.ok for m in mc_batch) and mc_tool:
+            log("    meshcheck failed with every -j flag; trying without one")
+            batch_ms += time_jobs(
+                [Job(mc_tool, "meshcheck", mc_tool.argv(folder))],
+                case=label,
+                fmt="stl",
+                repeat=args.repeat,
+                cwd=REPO,
+                timeout=args.timeout,
+                check=check_batch(expected),
+                log=log,
+            )
+        first = sorted(expected)[0]
+        one = meshes.MeshFile(folder / first, "stl", "1 small file", expected[first])
+        batch_tools = [t for t in tools if t.batch]
+        for m in time_jobs(
+            single_file_jobs(batch_tools, one),
+            case="1 small file",
+            fmt="stl",
+            repeat=args.repeat,
+            cwd=REPO,
+            timeout=args.timeout,
+            check=check_single(one.expected),
+            log=log,
+        ):
+            batch_single[m.tool] = m
+
+    n_batch = len(batch[1]) if batch else 0
+    results = render(args, facts, vers, single, profiles, batch_ms, batch_single, n_batch, log)
+    results["elapsed_s"] = time.perf_counter() - t_start
+    out = args.json or args.cache / "last.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=1, default=str))
+    log(f"\nraw results: {out}  ({results['elapsed_s']:.0f} s in all)")
+    wrong = any(m.wrong for m in [*single, *batch_ms])
+    return 1 if (args.strict and wrong) else 0
+
+
+def render(
+    args, facts, vers, single, profiles, batch_ms, batch_single, batch_files, log
+) -> dict[str, Any]:
+    """Print the tables, write docs if asked, and return the raw results document."""
+    md: list[str] = []
+    mats = report.matrices(single) if single else {}
+    base_note = (
+        "ratio of best wall time to meshcheck's (= 1.00; the floor's where meshcheck failed); "
+        "✗ = a wrong answer"
+    )
+    if single:
+        heads, rows = mats["ratio"]
+        log(
+            f"\n== wall time, best of {args.repeat}: {base_note}\n" + report.text_table(heads, rows)
+        )
+        md += [
+            f"### Wall time (best of {args.repeat}), {base_note}",
+            "",
+            report.md_table(heads, rows),
+            "",
+        ]
+        heads, rows = mats["rss"]
+        log("\n== peak RSS, MiB (largest of the runs)\n" + report.text_table(heads, rows))
+        md += ["### Peak RSS (MiB)", "", report.md_table(heads, rows), ""]
+        heads, rows = report.detail_rows(single)
+        log("\n== details\n" + report.text_table(heads, rows))
+        md += ["### Details", "", report.md_table(heads, rows), ""]
+    if profiles:
+        walls = {f"{m.fmt} {m.case}": m.best for m in single if m.tool == "meshcheck" and m.ok}
+        heads, rows = report.stage_rows(profiles, walls)
+        log("\n== meshcheck stage profile (--timings)\n" + report.text_table(heads, rows))
+        md += ["### meshcheck stage profile (`--timings`)", "", report.md_table(heads, rows), ""]
+    if batch_ms:
+        n = batch_files
+        heads, rows = report.batch_rows(batch_ms, batch_single, n)
+        title = f"batch of {n} small STLs (marginal = (batch - one file) / (files - 1))"
+        log(f"\n== {title}\n" + report.text_table(heads, rows))
+        md += [f"### {title[0].upper()}{title[1:]}", "", report.md_table(heads, rows), ""]
+    everything = [*single, *batch_ms, *batch_single.values()]
+    wrong = report.disagreement_lines(everything)
+    log("\n== disagreements with the construction")
+    log("\n".join(wrong) if wrong else "none")
+    fails = report.failure_lines(everything)
+    if fails:
+        log("\n== failures\n" + "\n".join(fails))
+    if args.write_docs:
+        write_docs(args, facts, vers, md, wrong, fails)
+    return {
+        "machine": facts,
+        "versions": vers,
+        "args": {k: str(v) for k, v in vars(args).items()},
+        "single": [m.to_json() for m in single],
+        "stage_profiles": profiles,
+        "batch": [m.to_json() for m in batch_ms],
+        "batch_single_file": [m.to_json() for m in batch_single.values()],
+    }
+
+
+def write_docs(args, facts, vers, md, wrong, fails) -> None:
+    path = REPO / "docs" / "benchmarks.md"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cmd = "python -m bench " + " ".join(a for a in sys.argv[1:] if a != "--write-docs")
+    machine = [f"- {k}: {v}" for k, v in facts.items()]
+    software = [f"- {k}: {v}" for k, v in vers.items()]
+    lines = [
+        "# Benchmarks",
+        "",
+        "Generated by `python -m bench --write-docs`; do not edit by hand, re-run instead.",
+        "",
+        "Each tool runs as a fresh process on the same file; wall time is the whole process",
+        "(interpreter start, imports, load, analysis), peak RSS is the child's `ru_maxrss`.",
+        "Inputs are shuffled-face grid tori (genus 1: χ = 0, one component, closed) written by",
+        "`bench/meshes.py`, and a folder of small spheres and tori, some open and some two-body.",
+        "Files are in the page cache (warm), so reading costs memory bandwidth, not disk.",
+        "",
+        f"Command: `{cmd.strip()}`",
+        "",
+        "## Machine",
+        "",
+        *machine,
+        "",
+        "## Software",
+        "",
+        *software,
+        "",
+        "## Results",
+        "",
+        *md,
+        "## Disagreements with the construction",
+        "",
+        *([f"- {w}" for w in wrong] or ["None."]),
+        "",
+    ]
+    if fails:
+        lines += ["## Failures", "", "```", *fails, "```", ""]
+    path.write_text("\n".join(lines))
+    print(f"\nwrote {path}", flush=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

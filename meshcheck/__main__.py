@@ -1,0 +1,5 @@
+"""`python -m meshcheck` runs the command line."""
+
+from meshcheck.cli import main
+
+main()

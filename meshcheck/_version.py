@@ -1,0 +1,3 @@
+"""The single source of the package version (read by pyproject and `--version`)."""
+
+__version__ = "0.1.0"

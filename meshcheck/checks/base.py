@@ -1,0 +1,112 @@
+"""What a check is (its spec, read from its module) and what it reads (the Context).
+
+A check module's docstring is its user documentation, in the headed sections that
+`REQUIRED_SECTIONS` lists; its constants `CODE`, `NAME`, `SEVERITY`, `SUMMARY` (and
+optionally `OPTIONS`, `FIXABLE`) identify it, and `run(ctx)` yields Diagnostics. This module
+stays free of numpy so the catalogue can be listed without loading the analysis stack.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
+
+from meshcheck.findings import Diagnostic, Severity
+
+if TYPE_CHECKING:
+    from meshcheck.geometry import Geometry
+    from meshcheck.mesh import Mesh
+    from meshcheck.options import CheckOptions
+    from meshcheck.topology import Topology
+    from meshcheck.weld import Weld
+
+REQUIRED_SECTIONS = ("What it detects", "Why it matters", "Example", "How to fix", "Options")
+CODE_PATTERN = re.compile(r"^MC\d{3}$")
+NAME_PATTERN = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
+
+
+@dataclass(frozen=True)
+class Check:
+    """The identity and documentation of one check, and its run function."""
+
+    code: str
+    name: str
+    severity: Severity
+    summary: str
+    doc: str
+    options: tuple[str, ...]
+    fixable: str  # which `meshcheck fix` step repairs it, or "" when none does
+    run: Callable[[Context], Iterator[Diagnostic]] | None  # None: raised by a reader/runner
+
+    @classmethod
+    def from_module(cls, module: ModuleType) -> Check:
+        return cls(
+            code=module.CODE,
+            name=module.NAME,
+            severity=Severity.parse(module.SEVERITY),
+            summary=module.SUMMARY,
+            doc=(module.__doc__ or "").strip(),
+            options=tuple(getattr(module, "OPTIONS", ())),
+            fixable=getattr(module, "FIXABLE", ""),
+            run=getattr(module, "run", None),
+        )
+
+    def sections(self) -> dict[str, str]:
+        """The doc's headed sections ("Heading:" on its own line, then text)."""
+        found: dict[str, str] = {}
+        current = None
+        for line in self.doc.splitlines():
+            heading = line.strip().rstrip(":")
+            if line.strip().endswith(":") and heading in REQUIRED_SECTIONS:
+                current = heading
+                found[current] = ""
+            elif current:
+                found[current] += line.strip() + "\n"
+        return {k: v.strip() for k, v in found.items()}
+
+
+@dataclass
+class Context:
+    """Everything a check may read for one file; built once by the runner."""
+
+    path: str
+    mesh: Mesh
+    weld: Weld
+    topo: Topology
+    geom: Geometry
+    options: CheckOptions
+    stats: dict[str, Any]
+    analysed_faces: Any  # (F_t,) triangle index (in mesh.faces) of each analysed face
+    degenerate_faces: Any  # triangle indices repeating a vertex after the weld
+    duplicate_faces: Any  # analysed-face ids repeating an earlier face's vertex set
+    zero_area: Any  # (F_t,) bool over analysed faces
+    file_vertex: Any  # (V_welded,) first file vertex id of each welded vertex
+    cache: dict[str, Any] = field(default_factory=dict)
+
+    def face_sample(self, analysed_ids: Any) -> tuple[int, ...]:
+        """File face numbers (polygon records) for analysed-face ids, sorted and capped."""
+        triangles = self.analysed_faces[analysed_ids]
+        return self.triangle_sample(triangles)
+
+    def triangle_sample(self, triangle_ids: Any) -> tuple[int, ...]:
+        import numpy as np
+
+        ids = np.asarray(triangle_ids, dtype=np.int64)
+        if self.mesh.face_source is not None:
+            ids = self.mesh.face_source[ids]
+        return tuple(int(i) for i in np.unique(ids)[: self.options.sample_size])
+
+    def vertex_sample(self, welded_ids: Any) -> tuple[int, ...]:
+        """File vertex numbers for welded vertex ids, sorted and capped."""
+        import numpy as np
+
+        ids = self.file_vertex[np.asarray(welded_ids, dtype=np.int64)]
+        return tuple(int(i) for i in np.unique(ids)[: self.options.sample_size])
+
+
+def plural(count: int, word: str, many: str | None = None) -> str:
+    """'1 hole', '3 holes' — for messages."""
+    return f"{count} {word if count == 1 else (many or word + 's')}"

@@ -1,0 +1,43 @@
+"""Vertices with NaN or infinite coordinates.
+
+What it detects:
+    Coordinates that are NaN or ±inf as stored (including float32 values that overflowed).
+    Area, volume and the bounding box are then reported as null, and geometric checks
+    (zero-area faces, normals, Gauss–Bonnet) are skipped for the file.
+
+Why it matters:
+    A slicer cannot place a NaN; renderers produce holes or garbage, simulations diverge.
+
+Example:
+    `fixtures/hostile/nan_vertex.obj`.
+
+How to fix:
+    Find the exporter step that divided by zero; remove or recompute those vertices.
+    `meshcheck fix` does not invent coordinates.
+
+Options:
+    None.
+"""
+
+from collections.abc import Iterator
+
+from meshcheck.findings import Diagnostic
+
+CODE = "MC004"
+NAME = "non-finite-coordinate"
+SEVERITY = "error"
+SUMMARY = "Vertices have NaN or infinite coordinates."
+
+
+def run(ctx) -> Iterator[Diagnostic]:
+    import numpy as np
+
+    bad = np.flatnonzero(~np.isfinite(ctx.mesh.vertices).all(axis=1))
+    if bad.size:
+        sample = tuple(int(i) for i in bad[: ctx.options.sample_size])
+        yield Diagnostic(
+            int(bad.size),
+            f"{bad.size} vertices have NaN or infinite coordinates; area, volume and bounding "
+            "box are not reported",
+            sample,
+        )

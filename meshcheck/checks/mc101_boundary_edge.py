@@ -1,0 +1,53 @@
+"""Edges used by only one triangle: the surface has holes.
+
+What it detects:
+    Edges with exactly one incident face, grouped into boundary loops (holes). The message
+    gives the number of holes and the sizes of the largest, the sample the faces on them.
+
+Why it matters:
+    A solid for printing must be closed: a slicer cannot tell inside from outside across a
+    hole and fills, skips or bridges layers unpredictably. For simulation, an open surface
+    encloses no volume.
+
+Example:
+    `fixtures/open_box.obj` (one 4-edge hole).
+
+How to fix:
+    `meshcheck fix --close-holes MAX_EDGES` fills holes up to that boundary length. If the
+    holes are hairline cracks (see MC105), `--weld-tolerance` closes them without new faces.
+    When the open surface is the intent (a terrain tile), use `--allow-open`: boundary edges
+    are then reported as info.
+
+Options:
+    `--allow-open` lowers the severity to info.
+"""
+
+from collections.abc import Iterator
+
+from meshcheck.checks.base import plural
+from meshcheck.findings import Diagnostic
+
+CODE = "MC101"
+NAME = "boundary-edge"
+SEVERITY = "error"
+SUMMARY = "Edges used by one face only: the surface has holes."
+OPTIONS = ("allow-open",)
+FIXABLE = "close-holes"
+
+
+def run(ctx) -> Iterator[Diagnostic]:
+    import numpy as np
+
+    topo = ctx.topo
+    boundary = np.flatnonzero(topo.edge_count == 1)
+    if not boundary.size:
+        return
+    sizes = np.sort(topo.loop_sizes)[::-1]
+    shown = ", ".join(str(int(s)) for s in sizes[:5]) + (", …" if sizes.size > 5 else "")
+    on_boundary = np.isin(topo.half_edge_edge, boundary).reshape(-1, 3).any(axis=1)
+    yield Diagnostic(
+        int(boundary.size),
+        f"{plural(int(sizes.size), 'hole')} ({plural(int(boundary.size), 'boundary edge')}; "
+        f"loop sizes {shown})",
+        ctx.face_sample(np.flatnonzero(on_boundary)),
+    )

@@ -1,0 +1,59 @@
+"""The angle defects do not sum to 2πχ (discrete Gauss–Bonnet).
+
+What it detects:
+    For a triangulated surface the angle defects — 2π minus the angles around an interior
+    vertex, π minus them at a boundary vertex — sum exactly to 2πχ. This is checked within a
+    tolerance scaled to the face count. A mismatch means the mesh is not a clean surface:
+    pinch vertices on a boundary, non-manifold fans, or faces whose angles are undefined
+    (collapsed, zero-area triangles). The message gives both sums in units of π.
+
+Why it matters:
+    It is an independent geometric cross-check of the counting: when it fails on real data,
+    the input is corrupt — no theorem broke — and curvature-based processing (smoothing,
+    remeshing, simulation) will misbehave there.
+
+Example:
+    `fixtures/zero_area_face.obj`.
+
+How to fix:
+    Fix the degenerate geometry (MC501) or the non-manifold configuration (MC102, MC301).
+
+Options:
+    None.
+"""
+
+from collections.abc import Iterator
+
+from meshcheck.findings import Diagnostic
+
+CODE = "MC204"
+NAME = "gauss-bonnet"
+SEVERITY = "warning"
+SUMMARY = "Σ angle defects ≠ 2πχ: corrupt geometry or a non-manifold configuration."
+
+
+def run(ctx) -> Iterator[Diagnostic]:
+    import numpy as np
+
+    topo, geom = ctx.topo, ctx.geom
+    if topo.n_faces == 0 or not geom.finite:
+        return
+    n = topo.n_vertices
+    angle_sum = np.bincount(
+        topo.faces.reshape(-1), weights=geom.corner_angle.reshape(-1), minlength=n
+    )
+    used = np.zeros(n, dtype=bool)
+    used[topo.faces.reshape(-1)] = True
+    on_boundary = np.zeros(n, dtype=bool)
+    on_boundary[topo.edges[topo.edge_count == 1].reshape(-1)] = True
+    full = np.where(on_boundary, np.pi, 2 * np.pi)
+    defect = float((full - angle_sum)[used].sum())
+    chi = ctx.stats["euler_characteristic"]
+    expected = 2 * np.pi * chi
+    tolerance = 1e-9 * (3 * topo.n_faces) + 1e-9
+    if not np.isfinite(defect) or abs(defect - expected) > tolerance:
+        yield Diagnostic(
+            1,
+            f"Σ angle defects = {defect / np.pi:.6g}π but 2πχ = {2 * chi}π (χ = {chi}): the "
+            "input is not a clean surface (zero-area faces or non-manifold fans)",
+        )

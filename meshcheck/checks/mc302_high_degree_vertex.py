@@ -1,0 +1,47 @@
+"""Vertices with very many edges (above the `high_degree` threshold, default 32).
+
+What it detects:
+    Vertices of degree above the threshold. On a closed triangulation Σ(6 − deg) = 6χ, so the
+    mean degree is just under 6 and a surface of χ < 0 must have a vertex of degree ≥ 7; a
+    degree far above that is a fan of slivers (cylinder caps from CAD exporters, collapsed
+    edges), reported for information with the degree statistics.
+
+Why it matters:
+    High-degree fans mean long thin triangles: poor for simulation (FEM), shading artefacts
+    in rendering, and fragile under boolean operations.
+
+Example:
+    A cylinder exported with 64 sides has two cap centres of degree 64.
+
+How to fix:
+    Remesh the region; nothing for `meshcheck fix` to do.
+
+Options:
+    `high_degree` (default 32).
+"""
+
+from collections.abc import Iterator
+
+from meshcheck.checks.base import plural
+from meshcheck.findings import Diagnostic
+
+CODE = "MC302"
+NAME = "high-degree-vertex"
+SEVERITY = "info"
+SUMMARY = "Vertices with more edges than the high-degree threshold."
+OPTIONS = ("high-degree",)
+
+
+def run(ctx) -> Iterator[Diagnostic]:
+    import numpy as np
+
+    degree = ctx.topo.vertex_degree
+    limit = ctx.options.high_degree
+    high = np.flatnonzero(degree > limit)
+    if high.size:
+        yield Diagnostic(
+            int(high.size),
+            f"{plural(int(high.size), 'vertex', 'vertices')} of degree above {limit} "
+            f"(max {int(degree.max())})",
+            ctx.vertex_sample(high),
+        )

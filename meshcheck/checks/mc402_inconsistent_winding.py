@@ -1,0 +1,49 @@
+"""Faces wound against their neighbours.
+
+What it detects:
+    Manifold edges whose two faces traverse them in the same direction. In every orientable
+    patch the faces split into two groups that agree among themselves; the smaller group is
+    reported as the faces to flip (the sample lists them).
+
+Why it matters:
+    Normals point in and out at random: slicers fill the wrong side, renderers cull visible
+    faces, the signed volume is wrong.
+
+Example:
+    `fixtures/flipped_face.obj`.
+
+How to fix:
+    `meshcheck fix` flips exactly these faces (default step `orient`).
+
+Options:
+    None.
+"""
+
+from collections.abc import Iterator
+
+from meshcheck.checks.base import plural
+from meshcheck.findings import Diagnostic
+
+CODE = "MC402"
+NAME = "inconsistent-winding"
+SEVERITY = "error"
+SUMMARY = "Faces wound against their neighbours (the faces to flip are listed)."
+FIXABLE = "orient"
+
+
+def run(ctx) -> Iterator[Diagnostic]:
+    import numpy as np
+
+    topo = ctx.topo
+    flip = np.flatnonzero(topo.face_flip)
+    if not flip.size:  # inconsistency inside non-orientable components is MC401's
+        return
+    faces_of = topo.half_edge_edge.reshape(-1, 3)
+    on_bad = np.isin(faces_of, topo.inconsistent_edges) & ~topo.face_in_nonorientable[:, None]
+    edges = int(np.unique(faces_of[on_bad]).size)
+    yield Diagnostic(
+        int(flip.size),
+        f"{plural(edges, 'edge')} traversed twice the same way; flipping "
+        f"{plural(int(flip.size), 'face')} makes the winding consistent",
+        ctx.face_sample(flip),
+    )

@@ -1,0 +1,48 @@
+"""Needle triangles: one edge far shorter than the longest.
+
+What it detects:
+    Faces with positive area whose shortest edge is below `needle_ratio` (1e-3) of their
+    longest edge — two corners almost coincide.
+
+Why it matters:
+    Harmless to print but a sign of float noise or bad tessellation; they degrade simulation
+    meshes and make normals noisy.
+
+Example:
+    A STEP export's tessellation of a fillet.
+
+How to fix:
+    Remesh or collapse the short edges in a mesh editor.
+
+Options:
+    `needle_ratio` (default 1e-3).
+"""
+
+from collections.abc import Iterator
+
+from meshcheck.checks.base import plural
+from meshcheck.findings import Diagnostic
+
+CODE = "MC502"
+NAME = "needle-face"
+SEVERITY = "info"
+SUMMARY = "Faces whose shortest edge is tiny compared with the longest."
+OPTIONS = ("needle-ratio",)
+
+
+def run(ctx) -> Iterator[Diagnostic]:
+    import numpy as np
+
+    if not ctx.geom.finite or ctx.topo.n_faces == 0:
+        return
+    lengths = ctx.geom.edge_length
+    with np.errstate(all="ignore"):
+        ratio = lengths.min(axis=1) / lengths.max(axis=1)
+    needles = np.flatnonzero((ratio < ctx.options.needle_ratio) & ~ctx.zero_area)
+    if needles.size:
+        yield Diagnostic(
+            int(needles.size),
+            f"{plural(int(needles.size), 'needle face')} "
+            f"(shortest/longest edge below {ctx.options.needle_ratio:g})",
+            ctx.face_sample(needles),
+        )

@@ -1,0 +1,103 @@
+"""The human report: a verdict line per file, its findings by severity, a stats line, a summary.
+
+Every string that came from a file or a path goes through `printable`, so a hostile name or
+solid name can never put terminal escape sequences on the user's screen.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+_STYLE = {"error": "red", "warning": "yellow", "info": "cyan"}
+
+
+def printable(text: str) -> str:
+    """Escape control characters (and lone surrogates from undecodable names) for a terminal."""
+    out = []
+    for ch in text:
+        code = ord(ch)
+        if code < 32 or code == 127 or 0x80 <= code < 0xA0 or 0xD800 <= code <= 0xDFFF:
+            out.append(f"\\x{code:02x}" if code < 256 else f"\\u{code:04x}")
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
+def _paint(text: str, colour: str | None, enabled: bool, bold: bool = False) -> str:
+    if not enabled or colour is None:
+        return text
+    import click
+
+    return click.style(text, fg=colour, bold=bold)
+
+
+def _stats_line(stats: dict[str, Any]) -> str:
+    volume = stats["volume"]
+    parts = [
+        f"V={stats['vertices']}",
+        f"E={stats['edges']}",
+        f"F={stats['faces']}",
+        f"χ={stats['euler_characteristic']}",
+        f"genus={'—' if stats['genus'] is None else stats['genus']}",
+        f"components={stats['components']}",
+        f"volume={'—' if volume is None else format(volume, '.6g')}",
+        f"area={'—' if stats['area'] is None else format(stats['area'], '.6g')}",
+        f"degree {stats['degree_min']}–{stats['degree_max']}" if stats["degree_min"] else "",
+    ]
+    if stats["duplicate_vertices"]:
+        parts.append(f"welded {stats['duplicate_vertices']} duplicate vertices")
+    return "  ".join(p for p in parts if p)
+
+
+def render(
+    reports: Sequence[Any],
+    options: Any,
+    summary: dict[str, Any],
+    *,
+    color: bool = False,
+    quiet: bool = False,
+    **_: Any,
+) -> str:
+    lines: list[str] = []
+    threshold = options.fail_severity
+    for report in sorted(reports, key=lambda r: r.path):
+        if quiet and not report.fails(threshold):
+            continue
+        name = printable(report.path)
+        if report.status == "error":
+            err = report.error
+            lines.append(
+                f"{_paint(name, None, color, True)}: "
+                f"{_paint('unreadable', 'red', color, True)} — {err['code']} "
+                f"{printable(err['message'])}"
+            )
+            continue
+        colour = "red" if report.fails(threshold) else ("yellow" if report.findings else "green")
+        lines.append(f"{_paint(name, None, color, True)}: {_paint(report.verdict, colour, color)}")
+        for f in report.findings:
+            label = f"{f.severity.label:<7}"
+            where = ""
+            if f.sample:
+                shown = ", ".join(str(i) for i in f.sample)
+                more = ", …" if f.count > len(f.sample) and len(f.sample) > 1 else ""
+                where = f"  [{shown}{more}]"
+            lines.append(
+                f"  {_paint(label, _STYLE[f.severity.label], color)} {f.code} {f.name}: "
+                f"{printable(f.message)}{_paint(where, 'bright_black', color)}"
+            )
+        if not quiet:
+            lines.append("  " + _paint(_stats_line(report.stats), "bright_black", color))
+    lines.append(_summary_line(summary, options))
+    return "\n".join(lines) + "\n"
+
+
+def _summary_line(summary: dict[str, Any], options: Any) -> str:
+    n = summary["files"]
+    sev = summary["findings_by_severity"]
+    defective = summary["analysed"] - summary["clean"]
+    return (
+        f"{n} file{'s' if n != 1 else ''}: {summary['clean']} clean, {defective} with findings, "
+        f"{summary['errors']} unreadable; {sev['error']} errors, {sev['warning']} warnings, "
+        f"{sev['info']} info; {summary['failing']} failing at --fail-on {options.fail_on}"
+    )

@@ -1,0 +1,271 @@
+"""Per file: load → weld → topology → selected checks → FileReport; and the batch over paths.
+
+The runner owns the severity policy (defaults, `--allow-open`) and per-file isolation: any
+failure becomes an error record with a code, so one bad file never stops a run.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from meshcheck.checks import ALL, BY_CODE
+from meshcheck.checks.base import Check
+from meshcheck.errors import MeshReadError
+from meshcheck.findings import Finding, Severity
+from meshcheck.io import MESH_EXTENSIONS, format_of
+from meshcheck.options import CheckOptions
+
+
+@dataclass(frozen=True)
+class FileReport:
+    """Everything known about one file, ready for any formatter."""
+
+    path: str
+    status: str  # "ok" (read and analysed) or "error" (could not be)
+    format: str | None
+    stats: dict[str, Any] | None
+    findings: tuple[Finding, ...]
+    error: dict[str, str] | None = None
+    source: dict[str, Any] | None = None
+    timings: dict[str, float] | None = None
+    verdict: str = ""
+
+    def worst(self) -> Severity | None:
+        if self.status == "error":
+            return Severity.ERROR
+        return max((f.severity for f in self.findings), default=None)
+
+    def fails(self, threshold: Severity) -> bool:
+        worst = self.worst()
+        return worst is not None and worst >= threshold
+
+    def to_dict(self) -> dict[str, Any]:
+        record: dict[str, Any] = {
+            "path": self.path,
+            "status": self.status,
+            "format": self.format,
+            "verdict": self.verdict,
+            "stats": self.stats,
+            "findings": [f.to_dict() for f in self.findings],
+            "error": self.error,
+            "source": self.source,
+        }
+        if self.timings is not None:
+            record["timings"] = self.timings
+        return record
+
+
+@dataclass
+class _Clock:
+    enabled: bool
+    marks: dict[str, float] = field(default_factory=dict)
+    last: float = field(default_factory=time.perf_counter)
+
+    def lap(self, stage: str) -> None:
+        if self.enabled:
+            now = time.perf_counter()
+            self.marks[stage] = round(now - self.last, 6)
+            self.last = now
+
+
+def severity_for(check: Check, options: CheckOptions) -> Severity:
+    """The policy: the check's default, changed only by options that say so."""
+    if check.code == "MC101" and options.allow_open:
+        return Severity.INFO
+    return check.severity
+
+
+def error_report(path: str, code: str, message: str, options: CheckOptions) -> FileReport:
+    return FileReport(
+        path=path,
+        status="error",
+        format=format_of(path),
+        stats=None,
+        findings=(),
+        error={"code": code, "message": message},
+        verdict=f"unreadable: {BY_CODE[code].name} ({code})" if code in BY_CODE else "unreadable",
+    )
+
+
+def check_path(path: str, options: CheckOptions) -> FileReport:
+    """Analyse one file; every failure becomes an error record, never an exception."""
+    try:
+        return _analyse(path, options)
+    except MeshReadError as error:
+        return error_report(path, error.code, error.message, options)
+    except MemoryError:
+        return error_report(path, "MC008", "out of memory while analysing", options)
+    except Exception as error:  # a bug in meshcheck: report it, keep the batch going
+        message = f"internal error: {type(error).__name__}: {error}"[:500]
+        return error_report(path, "MC090", message, options)
+
+
+def _analyse(path: str, options: CheckOptions) -> FileReport:
+    import numpy as np
+
+    from meshcheck import geometry, stats, topology
+    from meshcheck.checks.base import Context
+    from meshcheck.io import load
+    from meshcheck.weld import weld
+
+    clock = _Clock(options.timings)
+    mesh = load(path, options.max_file_size)
+    if mesh.faces.shape[0] > options.max_faces:
+        raise MeshReadError(
+            "MC008", f"{mesh.faces.shape[0]} triangles, above --max-faces {options.max_faces}"
+        )
+    clock.lap("read")
+    welded = weld(mesh.vertices, options.weld, options.weld_tolerance)
+    faces = welded.remap[mesh.faces]
+    clock.lap("weld")
+    degenerate = (
+        (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
+    )
+    analysed = np.flatnonzero(~degenerate)
+    tri = faces[analysed]
+    topo = topology.build(tri, welded.n_welded)
+    clock.lap("topology")
+    used = np.zeros(welded.n_welded, dtype=bool)
+    used[tri.reshape(-1)] = True
+    file_vertex = _first_file_vertex(welded.remap, welded.n_welded)
+    geom = geometry.measure(mesh.vertices[file_vertex], tri, used)
+    duplicate = _duplicate_faces(tri, welded.n_welded)
+    with np.errstate(all="ignore"):
+        longest = geom.edge_length.max(axis=1) if tri.size else np.zeros(0)
+        zero_area = 2 * geom.face_area <= options.zero_area_ratio * longest**2
+    clock.lap("geometry")
+    file_stats = stats.compute(
+        mesh, welded, topo, geom, int(degenerate.sum()), int(duplicate.size), zero_area
+    )
+    ctx = Context(
+        path=path,
+        mesh=mesh,
+        weld=welded,
+        topo=topo,
+        geom=geom,
+        options=options,
+        stats=file_stats,
+        analysed_faces=analysed,
+        degenerate_faces=np.flatnonzero(degenerate),
+        duplicate_faces=duplicate,
+        zero_area=zero_area,
+        file_vertex=file_vertex,
+    )
+    findings = tuple(sorted(_run_checks(ctx, options), key=_finding_order))
+    clock.lap("checks")
+    return FileReport(
+        path=path,
+        status="ok",
+        format=mesh.source.format,
+        stats=file_stats,
+        findings=findings,
+        source=_source_dict(mesh),
+        timings=clock.marks if options.timings else None,
+        verdict=verdict(file_stats, findings),
+    )
+
+
+def _run_checks(ctx: Any, options: CheckOptions) -> Iterator[Finding]:
+    for check in ALL:
+        if check.run is None or not options.is_selected(check.code):
+            continue
+        severity = severity_for(check, options)
+        for diag in check.run(ctx):
+            yield Finding(check.code, check.name, severity, diag.message, diag.count, diag.sample)
+
+
+def _finding_order(finding: Finding) -> tuple[int, str]:
+    return (-int(finding.severity), finding.code)
+
+
+def _first_file_vertex(remap: Any, n_welded: int) -> Any:
+    import numpy as np
+
+    first = np.empty(n_welded, dtype=np.int64)
+    first[remap[::-1]] = np.arange(remap.size - 1, -1, -1, dtype=np.int64)
+    return first
+
+
+def _duplicate_faces(tri: Any, n_vertices: int) -> Any:
+    """Analysed-face ids whose sorted vertex triple already occurred earlier."""
+    import numpy as np
+
+    if tri.shape[0] < 2:
+        return np.zeros(0, dtype=np.int64)
+    s = np.sort(tri, axis=1)
+    keys = np.ascontiguousarray(s).view(np.dtype((np.void, 24))).ravel()
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    repeat = np.zeros(order.size, dtype=bool)
+    repeat[1:] = sorted_keys[1:] == sorted_keys[:-1]
+    return np.sort(order[repeat])
+
+
+def _source_dict(mesh: Any) -> dict[str, Any]:
+    source = mesh.source
+    return {
+        "encoding": source.encoding,
+        "float_precision": source.float_precision,
+        "file_vertices": int(mesh.vertices.shape[0]),
+        "polygons": source.polygons,
+        "polygon_sizes": {str(k): v for k, v in sorted(source.polygon_sizes.items())},
+        "notes": list(source.notes),
+    }
+
+
+def verdict(stats: dict[str, Any], findings: Iterable[Finding]) -> str:
+    """One line in plain words: what the file is, or its main problems."""
+    findings = list(findings)
+    if stats["faces"] == 0:
+        return "empty: no faces"
+    problems = []
+    parts = [
+        ("boundary_loops", "hole", "holes"),
+        ("non_manifold_edges", "non-manifold edge", "non-manifold edges"),
+        ("non_manifold_vertices", "pinch vertex", "pinch vertices"),
+        ("duplicate_faces", "duplicate face", "duplicate faces"),
+    ]
+    for key, one, many in parts:
+        n = stats[key]
+        if n:
+            problems.append(f"{n} {one if n == 1 else many}")
+    codes = {f.code for f in findings}
+    if "MC401" in codes:
+        problems.append("non-orientable")
+    elif not stats["winding_consistent"]:
+        flip = next((f.count for f in findings if f.code == "MC402"), None)
+        problems.append(f"{flip} faces wound inconsistently" if flip else "inconsistent winding")
+    if "MC403" in codes:
+        problems.append("inside out")
+    comps = stats["components"]
+    shells = f"{comps} component" + ("" if comps == 1 else "s")
+    if not problems:
+        genus = stats["genus"]
+        kind = "closed oriented solid" if stats["closed"] else "open oriented surface"
+        return f"{kind}, genus {genus}, {shells}" if genus is not None else f"{kind}, {shells}"
+    return ", ".join(problems) + f" ({shells})"
+
+
+def discover(paths: Iterable[str]) -> Iterator[str]:
+    """Expand folders into their mesh files, sorted; files are passed through as given."""
+    for path in paths:
+        if os.path.isdir(path):
+            found = []
+            for root, dirs, files in os.walk(path):
+                dirs.sort()
+                for name in files:
+                    full = os.path.join(root, name)
+                    if name.lower().endswith(MESH_EXTENSIONS) and os.path.isfile(full):
+                        found.append(full)
+            yield from sorted(found)
+        else:
+            yield path
+
+
+def check_paths(paths: Iterable[str], options: CheckOptions) -> list[FileReport]:
+    """Analyse many files in order (the batch issue adds workers)."""
+    return [check_path(p, options) for p in discover(paths)]

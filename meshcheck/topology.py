@@ -1,0 +1,267 @@
+"""The one place that sorts edges: everything combinatorial about a triangle mesh, computed once.
+
+One sort of the 3F half-edge keys gives the unique edges and their multiplicities (1 boundary,
+2 manifold, 3+ non-manifold) and, from the two half-edges of every manifold edge, the winding
+consistency. Two graph passes finish the job: the orientation double cover (2F nodes) yields
+the orientation classes, the faces to flip and — joined across non-manifold edges — the
+edge-connected components; the corner graph (3F nodes) yields the vertex fans, hence pinch
+vertices and boundary loops. Checks only read the result; nothing here decides what is a problem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+
+@dataclass(frozen=True)
+class Topology:
+    """Arrays over faces F, edges E, vertices V (welded ids), components C and loops L."""
+
+    n_vertices: int  # welded vertex id space (referenced or not)
+    faces: np.ndarray  # (F,3) welded vertex ids of the analysed (non-degenerate) faces
+    edges: np.ndarray  # (E,2) unique undirected edges, lo < hi
+    edge_count: np.ndarray  # (E,) how many faces use each edge
+    half_edge_edge: np.ndarray  # (3F,) edge id of half-edge 3f+k (from corner k to k+1)
+    inconsistent_edges: np.ndarray  # ids of manifold edges traversed twice the same way
+    face_component: np.ndarray  # (F,) edge-connected component id, 0..C-1 by first face
+    n_components: int
+    face_flip: np.ndarray  # (F,) bool: flip these to make each orientable patch consistent
+    face_in_nonorientable: np.ndarray  # (F,) bool
+    vertex_degree: np.ndarray  # (V,) number of distinct edges at each vertex
+    vertex_fans: np.ndarray  # (V,) number of corner fans (0 for unused vertices)
+    vertex_on_nonmanifold_edge: np.ndarray  # (V,) bool
+    boundary_loop_of_edge: np.ndarray  # (E,) loop id for boundary edges, -1 otherwise
+    loop_sizes: np.ndarray  # (L,) boundary edges per loop
+    loop_component: np.ndarray  # (L,) component of each loop
+    comp_faces: np.ndarray  # (C,)
+    comp_edges: np.ndarray  # (C,)
+    comp_vertices: np.ndarray  # (C,)
+    comp_boundary_edges: np.ndarray  # (C,)
+    comp_nonmanifold_edges: np.ndarray  # (C,)
+    comp_loops: np.ndarray  # (C,)
+    comp_orientable: np.ndarray  # (C,) bool
+    comp_pinched: np.ndarray  # (C,) bool: some vertex has more than one fan within it
+
+    @property
+    def n_faces(self) -> int:
+        return int(self.faces.shape[0])
+
+    @property
+    def n_edges(self) -> int:
+        return int(self.edges.shape[0])
+
+    @property
+    def comp_chi(self) -> np.ndarray:
+        return self.comp_vertices - self.comp_edges + self.comp_faces
+
+    @property
+    def comp_closed(self) -> np.ndarray:
+        return (self.comp_boundary_edges == 0) & (self.comp_nonmanifold_edges == 0)
+
+    @property
+    def comp_manifold(self) -> np.ndarray:
+        return (self.comp_nonmanifold_edges == 0) & ~self.comp_pinched
+
+
+def _components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
+    graph = coo_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(n, n)).tocsr()
+    count, labels = connected_components(graph, directed=False)
+    return int(count), labels.astype(np.int64)
+
+
+def _first_use_order(labels: np.ndarray, count: int) -> np.ndarray:
+    """Relabel so that label ids increase with the first element that carries them."""
+    first = np.full(count, labels.size, dtype=np.int64)
+    seen = np.concatenate(([True], labels[1:] != labels[:-1])) if labels.size else labels
+    idx = np.flatnonzero(seen)
+    np.minimum.at(first, labels[idx], idx)
+    rank = np.empty(count, dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(count, dtype=np.int64)
+    return rank[labels]
+
+
+def _sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """argsort of int64 keys; packs the position into the low bits when that fits (faster)."""
+    n = keys.size
+    top = int(keys.max()) if n else 0
+    if n and top < (np.iinfo(np.int64).max // max(n, 1)) - 1:
+        packed = np.sort(keys * n + np.arange(n, dtype=np.int64))
+        return packed // n, packed % n
+    order = np.argsort(keys, kind="stable")
+    return keys[order], order
+
+
+def build(faces: np.ndarray, n_vertices: int) -> Topology:
+    """Compute the topology of triangles `faces` (F,3) over vertex ids 0..n_vertices-1."""
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    n_faces = faces.shape[0]
+    src = faces.reshape(-1)
+    dst = faces[:, [1, 2, 0]].reshape(-1)
+    lo = np.minimum(src, dst)
+    hi = np.maximum(src, dst)
+    sorted_keys, order = _sort_keys(lo * max(n_vertices, 1) + hi)
+    run_start = np.ones(sorted_keys.size, dtype=bool)
+    run_start[1:] = sorted_keys[1:] != sorted_keys[:-1]
+    edge_of_sorted = np.cumsum(run_start) - 1
+    starts = np.flatnonzero(run_start)
+    edge_count = np.diff(np.append(starts, sorted_keys.size))
+    half_edge_edge = np.empty(src.size, dtype=np.int64)
+    half_edge_edge[order] = edge_of_sorted
+    first_half = order[starts]
+    edges = np.stack([lo[first_half], hi[first_half]], axis=1)
+
+    # manifold edges: the two half-edges are neighbours in sorted order
+    manifold = starts[edge_count == 2]
+    h1, h2 = order[manifold], order[manifold + 1]
+    same_way = src[h1] == src[h2]
+    inconsistent_edges = np.flatnonzero(edge_count == 2)[same_way]
+
+    # orientation double cover: node f = face kept, node f+F = face flipped
+    f1, f2 = h1 // 3, h2 // 3
+    other = np.where(same_way, f2 + n_faces, f2)
+    other_flipped = np.where(same_way, f2, f2 + n_faces)
+    _, cover = _components(
+        2 * n_faces,
+        np.concatenate([f1, f1 + n_faces]),
+        np.concatenate([other, other_flipped]),
+    )
+    kept, flipped = cover[:n_faces], cover[n_faces:]
+    face_in_nonorientable = kept == flipped
+    patch_raw = np.minimum(kept, flipped)
+    patch_ids, patch = np.unique(patch_raw, return_inverse=True)
+    n_patches = patch_ids.size
+    in_second = (kept > flipped) & ~face_in_nonorientable
+    second_count = np.bincount(patch, weights=in_second, minlength=n_patches)
+    patch_size = np.bincount(patch, minlength=n_patches)
+    flip_second = second_count * 2 <= patch_size  # flip the minority (ties: the second group)
+    face_flip = np.where(flip_second[patch], in_second, ~in_second & ~face_in_nonorientable)
+
+    # components: patches joined across non-manifold edges (consecutive half-edges of a run)
+    heavy_pos = np.flatnonzero(~run_start)
+    heavy_pos = heavy_pos[edge_count[edge_of_sorted[heavy_pos]] > 2]
+    pa = patch[order[heavy_pos - 1] // 3]
+    pb = patch[order[heavy_pos] // 3]
+    n_comp, patch_comp = _components(n_patches, pa, pb)
+    face_component = patch_comp[patch]
+    face_component = _first_use_order(face_component, n_comp) if n_faces else face_component
+
+    fans, loops = _fans_and_loops(
+        faces, src, order, starts, edge_count, same_way, half_edge_edge, n_vertices
+    )
+    vertex_fans, fan_vertex, fan_of_corner = fans
+    loop_of_edge, loop_sizes, loop_first_half = loops
+
+    degree = np.bincount(edges.reshape(-1), minlength=n_vertices)
+    on_nm = np.zeros(n_vertices, dtype=bool)
+    on_nm[edges[edge_count > 2].reshape(-1)] = True
+
+    comp_of_edge = face_component[first_half // 3]
+    comp_faces = np.bincount(face_component, minlength=n_comp)
+    comp_edges = np.bincount(comp_of_edge, minlength=n_comp)
+    comp_boundary = np.bincount(comp_of_edge[edge_count == 1], minlength=n_comp)
+    comp_nm = np.bincount(comp_of_edge[edge_count > 2], minlength=n_comp)
+    corner_comp = np.repeat(face_component, 3)
+    vc_keys = np.unique(src * n_comp + corner_comp) if n_faces else src
+    comp_vertices = np.bincount(vc_keys % max(n_comp, 1), minlength=n_comp)
+    fan_comp = np.zeros(fan_vertex.size, dtype=np.int64)
+    fan_comp[fan_of_corner] = corner_comp
+    fan_keys = fan_vertex * n_comp + fan_comp
+    _, fans_per_pair = np.unique(fan_keys, return_counts=True)
+    pair_comp = np.unique(fan_keys) % max(n_comp, 1)
+    comp_pinched = np.bincount(pair_comp[fans_per_pair > 1], minlength=n_comp) > 0
+    loop_component = face_component[loop_first_half // 3]
+    comp_loops = np.bincount(loop_component, minlength=n_comp)
+    nonorientable_comp = np.bincount(face_component[face_in_nonorientable], minlength=n_comp)
+
+    return Topology(
+        n_vertices=n_vertices,
+        faces=faces,
+        edges=edges,
+        edge_count=edge_count,
+        half_edge_edge=half_edge_edge,
+        inconsistent_edges=inconsistent_edges,
+        face_component=face_component,
+        n_components=n_comp,
+        face_flip=face_flip,
+        face_in_nonorientable=face_in_nonorientable,
+        vertex_degree=degree,
+        vertex_fans=vertex_fans,
+        vertex_on_nonmanifold_edge=on_nm,
+        boundary_loop_of_edge=loop_of_edge,
+        loop_sizes=loop_sizes,
+        loop_component=loop_component,
+        comp_faces=comp_faces,
+        comp_edges=comp_edges,
+        comp_vertices=comp_vertices,
+        comp_boundary_edges=comp_boundary,
+        comp_nonmanifold_edges=comp_nm,
+        comp_loops=comp_loops,
+        comp_orientable=nonorientable_comp == 0,
+        comp_pinched=comp_pinched,
+    )
+
+
+def _fans_and_loops(
+    faces: np.ndarray,
+    src: np.ndarray,
+    order: np.ndarray,
+    starts: np.ndarray,
+    edge_count: np.ndarray,
+    same_way: np.ndarray,
+    half_edge_edge: np.ndarray,
+    n_vertices: int,
+) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Corner fans per vertex, and boundary loops traced through fans (not bare vertices).
+
+    Corner 3f+k sits at vertex faces[f,k]; half-edge 3f+k starts at corner 3f+k and ends at
+    corner next(3f+k). Across a manifold edge the corners at each end vertex are joined.
+    A boundary loop links the two end fans of each boundary edge, so two holes touching at a
+    pinch vertex stay two loops.
+    """
+    n_corners = src.size
+
+    def next_corner(h: np.ndarray) -> np.ndarray:
+        return h - h % 3 + (h % 3 + 1) % 3
+
+    manifold = starts[edge_count == 2]
+    h1, h2 = order[manifold], order[manifold + 1]
+    a = np.concatenate([h1, next_corner(h1)])
+    b = np.concatenate(
+        [np.where(same_way, h2, next_corner(h2)), np.where(same_way, next_corner(h2), h2)]
+    )
+    n_fans, fan_label = _components(n_corners, a, b)
+    fan_vertex = np.zeros(n_fans, dtype=np.int64)
+    fan_vertex[fan_label] = src
+    fan_of_corner = fan_label
+    vertex_fans = (
+        np.bincount(fan_vertex, minlength=n_vertices)
+        if n_fans
+        else np.zeros(n_vertices, dtype=np.int64)
+    )
+
+    boundary_runs = starts[edge_count == 1]
+    bh = order[boundary_runs]
+    start_fan = fan_label[bh]
+    end_fan = fan_label[next_corner(bh)]
+    n_edges = edge_count.size
+    loop_of_edge = np.full(n_edges, -1, dtype=np.int64)
+    if bh.size:
+        used = np.unique(np.concatenate([start_fan, end_fan]))
+        a_id = np.searchsorted(used, start_fan)
+        b_id = np.searchsorted(used, end_fan)
+        n_loops, node_loop = _components(used.size, a_id, b_id)
+        edge_loop = node_loop[a_id]
+        edge_loop = _first_use_order(edge_loop, n_loops)
+        boundary_edge_ids = half_edge_edge[bh]
+        loop_of_edge[boundary_edge_ids] = edge_loop
+        loop_sizes = np.bincount(edge_loop, minlength=n_loops)
+        loop_first_half = np.zeros(n_loops, dtype=np.int64)
+        loop_first_half[edge_loop[::-1]] = bh[::-1]
+    else:
+        loop_sizes = np.zeros(0, dtype=np.int64)
+        loop_first_half = np.zeros(0, dtype=np.int64)
+    return (vertex_fans, fan_vertex, fan_of_corner), (loop_of_edge, loop_sizes, loop_first_half)
