@@ -70,13 +70,18 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="how peak RSS is read (see bench/measure.py)",
     )
     p.add_argument("--write-docs", action="store_true", help="write docs/benchmarks.md")
-    p.add_argument("--strict", action="store_true", help="exit 1 if any tool answered wrongly")
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 1 if meshcheck failed on a single-file case or any tool answered wrongly",
+    )
     args = p.parse_args(argv)
     if args.quick:
         args.sizes, args.repeat = "10k", 1
         if "--batch-files" not in (argv if argv is not None else sys.argv[1:]):
             args.no_batch = True
     args.peer_python = args.peer_python or args.python
+    args.cache = args.cache.resolve()  # children run from the repo root
     if args.repeat < 1:
         p.error("--repeat must be at least 1")
     return args
@@ -229,7 +234,8 @@ def main(argv: list[str] | None = None) -> int:
     out.write_text(json.dumps(results, indent=1, default=str))
     log(f"\nraw results: {out}  ({results['elapsed_s']:.0f} s in all)")
     wrong = any(m.wrong for m in [*single, *batch_ms])
-    return 1 if (args.strict and wrong) else 0
+    mc_failed = any(m.tool == "meshcheck" and not m.ok for m in single)
+    return 1 if (args.strict and (wrong or mc_failed)) else 0
 
 
 def render(

@@ -162,6 +162,9 @@ def stage_rows(profiles: dict[str, dict[str, float]], walls: dict[str, float]):
         for stage, secs in stages.items():
             share = f"{100 * secs / wall:.0f}%" if wall else "—"
             rows.append([case, stage, f"{secs:.4f}", share])
+        if wall:  # whatever the stages do not cover: interpreter, imports, report, exit
+            rest = wall - sum(stages.values())
+            rows.append([case, "(rest of process)", f"{rest:.4f}", f"{100 * rest / wall:.0f}%"])
     return heads, rows
 
 
@@ -185,11 +188,16 @@ def disagreement_lines(ms: list[Measurement], examples: int = 3) -> list[str]:
 
 
 def failure_lines(ms: list[Measurement]) -> list[str]:
-    out = []
+    """Each distinct failure once (tool, reason, stderr tail), with every case it hit."""
+    groups: dict[tuple[str, str, str], list[str]] = {}
     for m in ms:
         if m.error is not None:
-            out.append(f"{m.tool} on {m.fmt} {m.case}: {m.error}")
-            out += ["    " + ln for ln in m.stderr_tail.splitlines()]
+            key = (m.tool.split()[0], m.error, m.stderr_tail)
+            groups.setdefault(key, []).append(f"{m.tool} on {m.fmt} {m.case}")
+    out = []
+    for (_, error, tail), where in groups.items():
+        out.append(f"{', '.join(where)}: {error}")
+        out += ["    " + ln for ln in tail.splitlines()]
     return out
 
 

@@ -174,7 +174,7 @@ def check(
     if output:
         _write_atomic(output, text)
     else:
-        click.echo(text, nl=False)
+        click.echo(text, nl=False, color=use_color)
     sys.exit(int(exit_code(reports, options, exit_zero)))
 
 

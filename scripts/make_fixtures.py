@@ -1076,6 +1076,39 @@ def surface_fixtures() -> Fixtures:
     return out
 
 
+def catalogue_fixtures() -> Fixtures:
+    """Clean closed solids that trigger the informational checks (degree, needles, scale)."""
+    out: Fixtures = {}
+    n = 40  # a bipyramid over a 40-gon: two apexes of degree 40 (above MC302's default 32)
+    ring = [(math.cos(2 * math.pi * k / n), math.sin(2 * math.pi * k / n), 0.0) for k in range(n)]
+    ring = [(clean(10 * x), clean(10 * y), 0.0) for x, y, _ in ring]
+    verts = [*ring, (0.0, 0.0, 5.0), (0.0, 0.0, -5.0)]
+    top, bottom = n, n + 1
+    faces = [(k, (k + 1) % n, top) for k in range(n)] + [((k + 1) % n, k, bottom) for k in range(n)]
+    out["high_degree_bipyramid.obj"] = (
+        obj_text(verts, faces),
+        clean_closed("Bipyramid over a 40-gon: apexes of degree 40", v=n + 2, f=2 * n),
+    )
+    needle = [(0, 0, 0), (10, 0, 0), (0, 10, 0), (0.001, 0.001, 0.003)]
+    out["needle_face.obj"] = (
+        obj_text(needle, TET_T),
+        clean_closed(
+            "Tetrahedron whose apex sits 0.0033 from a base corner: two needle faces", v=4, f=4
+        ),
+    )
+    tiny = [(0.02 * x, 0.02 * y, 0.02 * z) for x, y, z in CUBE_V]
+    out["tiny_cube_in_metres.stl"] = (
+        stl_binary("a 20 mm cube written in metres", tiny, CUBE_T),
+        clean_closed(
+            "Binary STL cube 0.02 across (millimetres read as metres)",
+            v=CUBE_V_COUNT,
+            f=CUBE_F_COUNT,
+            file_vertices=3 * CUBE_F_COUNT,
+        ),
+    )
+    return out
+
+
 def build_all() -> Fixtures:
     """Every fixture, keyed by file name."""
     out: Fixtures = {}
@@ -1085,6 +1118,7 @@ def build_all() -> Fixtures:
         simple_obj_fixtures,
         rich_obj_fixtures,
         surface_fixtures,
+        catalogue_fixtures,
     ):
         part = builder()
         clash = set(part) & set(out)

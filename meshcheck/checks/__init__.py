@@ -103,7 +103,7 @@ def nearest(code_or_name: str, n: int = 3) -> list[str]:
     codes = [lookup(k).code for k in close if lookup(k)]
     prefix = [c.code for c in ALL if c.code.startswith(code_or_name.upper()[:4])]
     seen: list[str] = []
-    for code in codes + prefix:
+    for code in prefix + codes:
         if code not in seen:
             seen.append(code)
     return seen[:n]

@@ -3,9 +3,11 @@
 What it detects:
     For a triangulated surface the angle defects — 2π minus the angles around an interior
     vertex, π minus them at a boundary vertex — sum exactly to 2πχ. This is checked within a
-    tolerance scaled to the face count. A mismatch means the mesh is not a clean surface:
-    pinch vertices on a boundary, non-manifold fans, or faces whose angles are undefined
-    (collapsed, zero-area triangles). The message gives both sums in units of π.
+    tolerance scaled to the face count. Since every triangle's angles sum to π, the identity
+    reduces to counting: it fails exactly when the boundary vertices do not match the
+    boundary edges minus the excess incidences — a pinch vertex on a boundary, duplicated
+    faces, non-manifold fans — or when a triangle has two coincident corners (its angles are
+    undefined). The message gives both sums in units of π.
 
 Why it matters:
     It is an independent geometric cross-check of the counting: when it fails on real data,
@@ -13,7 +15,7 @@ Why it matters:
     remeshing, simulation) will misbehave there.
 
 Example:
-    `fixtures/zero_area_face.obj`.
+    `fixtures/bowtie.obj` (a pinch on the boundary), `fixtures/duplicate_face.obj`.
 
 How to fix:
     Fix the degenerate geometry (MC501) or the non-manifold configuration (MC102, MC301).

@@ -11,7 +11,7 @@ Why it matters:
     in rendering, and fragile under boolean operations.
 
 Example:
-    A cylinder exported with 64 sides has two cap centres of degree 64.
+    `fixtures/high_degree_bipyramid.obj` (two apexes of degree 40).
 
 How to fix:
     Remesh the region; nothing for `meshcheck fix` to do.

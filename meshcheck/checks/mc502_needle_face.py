@@ -9,7 +9,7 @@ Why it matters:
     meshes and make normals noisy.
 
 Example:
-    A STEP export's tessellation of a fillet.
+    `fixtures/needle_face.obj`.
 
 How to fix:
     Remesh or collapse the short edges in a mesh editor.

@@ -10,7 +10,7 @@ Why it matters:
     printing.
 
 Example:
-    Any fixture scaled by 0.001.
+    `fixtures/tiny_cube_in_metres.stl`.
 
 How to fix:
     Scale on export (or in the slicer) by 1000 (m → mm) or 25.4 (in → mm).
