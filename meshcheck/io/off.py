@@ -24,15 +24,21 @@ from meshcheck.io.text import (
 from meshcheck.mesh import Mesh, SourceFacts
 
 _KEYWORD = re.compile(r"^(ST)?(C)?(N)?(4)?(n)?OFF$")
+_GLUED = re.compile(rb"^((?:ST)?C?N?4?n?OFF)(\d+)$")
 
 
 def read_off(data: bytes) -> Mesh:
     """Read OFF bytes into a Mesh."""
     text, notes = normalise_text(data, "off")
     tokens = tokenize(strip_comments(text))
-    words = tokens.words
+    words, word_line = tokens.words, tokens.line
     if not words:
         raise MeshReadError("MC001", "OFF file holds no data")
+    glued = _GLUED.match(words[0])
+    if glued:  # "OFF8 6 12": the keyword written against the first count
+        words = [glued.group(1), glued.group(2), *words[1:]]
+        word_line = np.concatenate([word_line[:1], word_line])
+        notes = (*notes, "header keyword joined to the vertex count")
     pos = 0
     per_vertex = 3
     keyword = words[0].decode("latin-1")
@@ -63,7 +69,7 @@ def read_off(data: bytes) -> Mesh:
         )
     block = to_float(words[pos:vertex_end], "OFF vertex").reshape(nv, per_vertex)
     vertices = np.ascontiguousarray(block[:, :3])
-    sizes, flat = _read_faces(words, tokens.line, vertex_end, nf)
+    sizes, flat = _read_faces(words, word_line, vertex_end, nf)
     if flat.size:
         bad = (flat < 0) | (flat >= nv)
         if bad.any():
