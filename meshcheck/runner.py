@@ -238,7 +238,8 @@ def verdict(stats: dict[str, Any], findings: Iterable[Finding]) -> str:
         problems.append("non-orientable")
     elif not stats["winding_consistent"]:
         flip = next((f.count for f in findings if f.code == "MC402"), None)
-        problems.append(f"{flip} faces wound inconsistently" if flip else "inconsistent winding")
+        faces = f"{flip} face" + ("" if flip == 1 else "s")
+        problems.append(f"{faces} wound inconsistently" if flip else "inconsistent winding")
     if "MC403" in codes:
         problems.append("inside out")
     comps = stats["components"]
