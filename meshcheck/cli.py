@@ -16,6 +16,7 @@ import click
 
 from meshcheck._version import __version__
 from meshcheck.exitcodes import ExitCode
+from meshcheck.report import FORMATTERS
 
 _SIZE = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*([KMGT]i?B?|B)?\s*$", re.IGNORECASE)
 _UNITS = {"": 1, "B": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
@@ -66,7 +67,7 @@ def main() -> None:
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(["text", "json"]),
+    type=click.Choice(list(FORMATTERS)),
     default="text",
     show_default=True,
     help="Report format.",
