@@ -1,8 +1,11 @@
 """Per-face geometry in float64: areas, edge lengths, corner angles, signed volume, bounding box.
 
 Coordinates are shifted to the bounding-box centre first, so volume and area keep their
-precision far from the origin and squares of large coordinates overflow later. All maths runs
-under `np.errstate(all="ignore")`: a non-finite value becomes a reported fact, never a warning.
+precision far from the origin and squares of large coordinates overflow later. The arithmetic
+works on coordinate columns (structure of arrays), and reuses the face normal N = e0 × −e2
+for everything: |N| = 2·area, every corner angle is atan2(|N|, dot of its two edges), and the
+signed volume term is p0 · N / 6. All maths runs under `np.errstate(all="ignore")`: a
+non-finite value becomes a reported fact, never a warning.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Geometry:
-    """Face measures for the analysed faces; None values where coordinates are not finite."""
+    """Face measures for the analysed faces."""
 
     bbox_min: np.ndarray  # (3,)
     bbox_max: np.ndarray  # (3,)
@@ -22,7 +25,7 @@ class Geometry:
     face_area: np.ndarray  # (F,)
     edge_length: np.ndarray  # (F,3): length of edge k (corner k to k+1)
     corner_angle: np.ndarray  # (F,3): interior angle at corner k, radians
-    cross: np.ndarray  # (F,3) un-normalised face normals (right-hand rule)
+    cross: np.ndarray  # (F,3) un-normalised face normals (right-hand rule), |cross| = 2·area
     signed_volume_terms: np.ndarray  # (F,) det(v0,v1,v2)/6 about the bbox centre
     finite: bool
 
@@ -30,7 +33,7 @@ class Geometry:
 def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geometry:
     """Measure triangles `faces` over `vertices`; `used` marks vertices that faces reference."""
     with np.errstate(all="ignore"):
-        points = vertices[used] if used.any() else np.zeros((0, 3))
+        points = vertices[used] if not used.all() else vertices
         finite = bool(np.isfinite(points).all())
         if points.size:
             bbox_min, bbox_max = points.min(axis=0), points.max(axis=0)
@@ -38,34 +41,40 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
             bbox_min = bbox_max = np.zeros(3)
         centre = (bbox_min + bbox_max) / 2 if finite else np.zeros(3)
         diagonal = float(np.linalg.norm(bbox_max - bbox_min)) if finite else float("nan")
-        p0 = np.take(vertices, faces[:, 0], axis=0) - centre
-        p1 = np.take(vertices, faces[:, 1], axis=0) - centre
-        p2 = np.take(vertices, faces[:, 2], axis=0) - centre
-        e0, e1, e2 = p1 - p0, p2 - p1, p0 - p2
-        cross = np.cross(e0, -e2)
-        area = 0.5 * np.linalg.norm(cross, axis=1)
-        lengths = np.stack(
-            [np.linalg.norm(e0, axis=1), np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)],
-            axis=1,
-        )
-        angles = np.stack(
-            [_angle(e0, -e2), _angle(e1, -e0), _angle(e2, -e1)],
-            axis=1,
-        )
-        volume_terms = np.einsum("ij,ij->i", p0, np.cross(p1, p2)) / 6.0
+        columns = [np.ascontiguousarray(vertices[:, axis]) - centre[axis] for axis in range(3)]
+        f0, f1, f2 = (np.ascontiguousarray(faces[:, k]) for k in range(3))
+        p0 = [np.take(c, f0) for c in columns]
+        p1 = [np.take(c, f1) for c in columns]
+        p2 = [np.take(c, f2) for c in columns]
+        e0 = [b - a for a, b in zip(p0, p1, strict=True)]  # corner 0 -> 1
+        e1 = [b - a for a, b in zip(p1, p2, strict=True)]  # corner 1 -> 2
+        e2 = [b - a for a, b in zip(p2, p0, strict=True)]  # corner 2 -> 0
+        normal = _cross(e0, [-c for c in e2])
+        twice_area = np.sqrt(normal[0] ** 2 + normal[1] ** 2 + normal[2] ** 2)
+        lengths = np.stack([_norm(e0), _norm(e1), _norm(e2)], axis=1)
+        dots = (-_dot(e0, e2), -_dot(e1, e0), -_dot(e2, e1))
+        angles = np.stack([np.arctan2(twice_area, d) for d in dots], axis=1)
+        volume_terms = _dot(p0, normal) / 6.0
     return Geometry(
         bbox_min=bbox_min,
         bbox_max=bbox_max,
         diagonal=diagonal,
-        face_area=area,
+        face_area=0.5 * twice_area,
         edge_length=lengths,
         corner_angle=angles,
-        cross=cross,
+        cross=np.stack(normal, axis=1),
         signed_volume_terms=volume_terms,
         finite=finite,
     )
 
 
-def _angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Angle between row vectors, robust near 0 and π (atan2 of |u×v| and u·v)."""
-    return np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.einsum("ij,ij->i", u, v))
+def _cross(u: list[np.ndarray], v: list[np.ndarray]) -> list[np.ndarray]:
+    return [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+
+
+def _dot(u: list[np.ndarray], v: list[np.ndarray]) -> np.ndarray:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+def _norm(u: list[np.ndarray]) -> np.ndarray:
+    return np.sqrt(_dot(u, u))

@@ -84,6 +84,32 @@ def _first_use_order(labels: np.ndarray, count: int) -> np.ndarray:
     return rank[labels]
 
 
+def _dense_labels(labels: np.ndarray, bound: int) -> tuple[np.ndarray, int]:
+    """Renumber labels in 0..bound-1 to 0..k-1 keeping their order (no sort needed)."""
+    present = np.zeros(bound + 1, dtype=bool)
+    present[labels] = True
+    rank = np.cumsum(present) - 1
+    return rank[labels], int(present.sum())
+
+
+def _vertices_per_component(
+    corner_vertex: np.ndarray, corner_comp: np.ndarray, n_vertices: int, n_comp: int
+) -> np.ndarray:
+    """Distinct vertices of each component; a vertex shared by components counts in each."""
+    if n_comp <= 1:
+        used = np.zeros(n_vertices, dtype=bool)
+        used[corner_vertex] = True
+        return np.array([int(used.sum())] * n_comp, dtype=np.int64)
+    first_comp = np.full(n_vertices, -1, dtype=np.int64)
+    first_comp[corner_vertex[::-1]] = corner_comp[::-1]
+    counts = np.bincount(first_comp[first_comp >= 0], minlength=n_comp)
+    other = corner_comp != first_comp[corner_vertex]  # the rare corners in a second component
+    if other.any():
+        extra = np.unique(corner_vertex[other] * n_comp + corner_comp[other])
+        counts = counts + np.bincount(extra % n_comp, minlength=n_comp)
+    return counts
+
+
 def _sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """argsort of int64 keys; packs the position into the low bits when that fits (faster)."""
     n = keys.size
@@ -132,8 +158,7 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     kept, flipped = cover[:n_faces], cover[n_faces:]
     face_in_nonorientable = kept == flipped
     patch_raw = np.minimum(kept, flipped)
-    patch_ids, patch = np.unique(patch_raw, return_inverse=True)
-    n_patches = patch_ids.size
+    patch, n_patches = _dense_labels(patch_raw, 2 * n_faces)
     in_second = (kept > flipped) & ~face_in_nonorientable
     second_count = np.bincount(patch, weights=in_second, minlength=n_patches)
     patch_size = np.bincount(patch, minlength=n_patches)
@@ -165,13 +190,13 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     comp_boundary = np.bincount(comp_of_edge[edge_count == 1], minlength=n_comp)
     comp_nm = np.bincount(comp_of_edge[edge_count > 2], minlength=n_comp)
     corner_comp = np.repeat(face_component, 3)
-    vc_keys = np.unique(src * n_comp + corner_comp) if n_faces else src
-    comp_vertices = np.bincount(vc_keys % max(n_comp, 1), minlength=n_comp)
+    comp_vertices = _vertices_per_component(src, corner_comp, n_vertices, n_comp)
     fan_comp = np.zeros(fan_vertex.size, dtype=np.int64)
     fan_comp[fan_of_corner] = corner_comp
-    fan_keys = fan_vertex * n_comp + fan_comp
-    _, fans_per_pair = np.unique(fan_keys, return_counts=True)
-    pair_comp = np.unique(fan_keys) % max(n_comp, 1)
+    multi = vertex_fans[fan_vertex] > 1  # only fans at vertices with several can pinch a component
+    fan_keys = fan_vertex[multi] * n_comp + fan_comp[multi]
+    keys, fans_per_pair = np.unique(fan_keys, return_counts=True)
+    pair_comp = keys % max(n_comp, 1)
     comp_pinched = np.bincount(pair_comp[fans_per_pair > 1], minlength=n_comp) > 0
     loop_component = face_component[loop_first_half // 3]
     comp_loops = np.bincount(loop_component, minlength=n_comp)
@@ -233,7 +258,7 @@ def _fans_and_loops(
     b = np.concatenate(
         [np.where(same_way, h2, next_corner(h2)), np.where(same_way, next_corner(h2), h2)]
     )
-    n_fans, fan_label = _components(n_corners, a, b)
+    n_fans, fan_label = _components(src.size, a, b)
     fan_vertex = np.zeros(n_fans, dtype=np.int64)
     fan_vertex[fan_label] = src
     fan_of_corner = fan_label

@@ -39,19 +39,63 @@ def weld(vertices: np.ndarray, mode: str = "exact", tolerance: float = 0.0) -> W
 
 
 def exact_groups(vertices: np.ndarray) -> np.ndarray:
-    """Group ids for bit-identical coordinates, numbered in order of first appearance."""
-    clean = vertices + 0.0  # -0.0 + 0.0 == +0.0: one key for both zeros
-    keys = np.ascontiguousarray(clean).view(np.dtype((np.void, 24))).ravel()
+    """Group ids for bit-identical coordinates, numbered in order of first appearance.
+
+    One sort of 64-bit keys: a hash of the three coordinates' bit patterns in the high bits and
+    the vertex index in the low bits, so equal positions end up adjacent and in file order.
+    Equal hashes of different positions (rare) are resolved by a full sort of just those runs.
+    """
+    count = vertices.shape[0]
+    bits = np.ascontiguousarray(vertices + 0.0).view(np.uint64).reshape(count, 3)  # -0.0 -> 0.0
+    index_bits = max(1, (count - 1).bit_length())
+    mask = np.uint64((1 << index_bits) - 1)
+    with np.errstate(over="ignore"):
+        mixed = _fmix(bits[:, 0] ^ _fmix(bits[:, 1] ^ _fmix(bits[:, 2])))
+    packed = np.sort((mixed & ~mask) | np.arange(count, dtype=np.uint64))
+    order = (packed & mask).astype(np.int64)
+    run_key = packed >> np.uint64(index_bits)
+    ordered_bits = np.take(bits, order, axis=0)
+    same_key = run_key[1:] == run_key[:-1]
+    same_point = same_key & (ordered_bits[1:] == ordered_bits[:-1]).all(axis=1)
+    if (same_key & ~same_point).any():
+        order, ordered_bits = _resolve_collisions(order, ordered_bits, run_key, same_key, same_point)
+        same_point = (run_key[1:] == run_key[:-1]) & (ordered_bits[1:] == ordered_bits[:-1]).all(
+            axis=1
+        )
+    new_group = np.concatenate(([True], ~same_point))
     finite = np.isfinite(vertices).all(axis=1)
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
-    new_group = np.ones(order.size, dtype=bool)
-    new_group[1:] = sorted_keys[1:] != sorted_keys[:-1]
-    new_group |= ~finite[order]  # NaN/inf rows stay single
-    group_sorted = np.cumsum(new_group) - 1
-    group = np.empty(order.size, dtype=np.int64)
-    group[order] = group_sorted
-    return _renumber_by_first_use(group)
+    if not finite.all():
+        new_group |= ~finite[order]  # NaN/inf rows stay single
+    starts = np.flatnonzero(new_group)
+    rank = np.empty(starts.size, dtype=np.int64)
+    rank[np.argsort(order[starts], kind="stable")] = np.arange(starts.size, dtype=np.int64)
+    group = np.empty(count, dtype=np.int64)
+    group[order] = rank[np.cumsum(new_group) - 1]
+    return group
+
+
+_M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+
+
+def _fmix(z: np.ndarray) -> np.ndarray:
+    """SplitMix64's finaliser: every input bit affects every output bit."""
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    return z ^ (z >> np.uint64(31))
+
+
+def _resolve_collisions(order, ordered_bits, run_key, same_key, same_point):
+    """Sort the runs whose hash collides by the coordinates themselves (then by index)."""
+    run_id = np.cumsum(np.concatenate(([True], ~same_key))) - 1
+    bad_runs = np.unique(run_id[1:][same_key & ~same_point])
+    where = np.flatnonzero(np.isin(run_id, bad_runs))
+    sub_bits = ordered_bits[where]
+    perm = np.lexsort((order[where], sub_bits[:, 2], sub_bits[:, 1], sub_bits[:, 0], run_id[where]))
+    order = order.copy()
+    ordered_bits = ordered_bits.copy()
+    order[where] = order[where][perm]
+    ordered_bits[where] = sub_bits[perm]
+    return order, ordered_bits
 
 
 def tolerance_groups(vertices: np.ndarray, tolerance: float) -> np.ndarray:
