@@ -176,7 +176,8 @@ def main(argv: list[str] | None = None) -> int:
             )
             stages = (prof.answers or {}).get("timings")
             if prof.ok and stages:
-                profiles[f"{mesh.fmt} {mesh.label}"] = stages
+                # the same process's wall, so the stages and the rest add up to it
+                profiles[f"{mesh.fmt} {mesh.label}"] = {**stages, "_wall": prof.runs[0].wall}
             else:
                 timings_supported = False
                 log("    (no `timings` object from meshcheck --timings; skipping stage profiles)")
@@ -266,8 +267,7 @@ def render(
         log("\n== details\n" + report.text_table(heads, rows))
         md += ["### Details", "", report.md_table(heads, rows), ""]
     if profiles:
-        walls = {f"{m.fmt} {m.case}": m.best for m in single if m.tool == "meshcheck" and m.ok}
-        heads, rows = report.stage_rows(profiles, walls)
+        heads, rows = report.stage_rows(profiles)
         log("\n== meshcheck stage profile (--timings)\n" + report.text_table(heads, rows))
         md += ["### meshcheck stage profile (`--timings`)", "", report.md_table(heads, rows), ""]
     if batch_ms:

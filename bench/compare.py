@@ -12,7 +12,7 @@ from typing import Any
 from bench.meshes import Expected
 
 VOLUME_RTOL = 1e-4  # float32 coordinates; tools sum in float32 or float64
-FIELDS = ("closed", "euler", "components", "triangles", "volume")
+FIELDS = ("closed", "euler", "components", "genus", "triangles", "volume")
 
 
 def disagreements(answers: dict[str, Any], expected: Expected) -> list[tuple[str, Any, Any]]:

@@ -153,12 +153,13 @@ def batch_rows(
     return heads, rows
 
 
-def stage_rows(profiles: dict[str, dict[str, float]], walls: dict[str, float]):
-    """meshcheck's own stage timings per case, with the share of the whole-process wall."""
+def stage_rows(profiles: dict[str, dict[str, float]]) -> tuple[list[str], list[list[str]]]:
+    """meshcheck's own stage timings per case, as shares of that run's whole-process wall."""
     heads = ["case", "stage", "seconds", "% of wall"]
     rows = []
-    for case, stages in profiles.items():
-        wall = walls.get(case)
+    for case, timed in profiles.items():
+        wall = timed.get("_wall")
+        stages = {k: v for k, v in timed.items() if k != "_wall"}
         for stage, secs in stages.items():
             share = f"{100 * secs / wall:.0f}%" if wall else "—"
             rows.append([case, stage, f"{secs:.4f}", share])

@@ -155,22 +155,27 @@ def _walk(obj: Any, depth: int = 0) -> Iterator[tuple[str, Any]]:
         yield from _walk(value, depth + 1)
 
 
-def _scalar(value: Any) -> Any:
+def _scalar(value: Any, fact: str) -> Any:
+    """A number from a value that may be wrapped ({"count": n}) or listed per component."""
     if isinstance(value, dict):
         for key in ("count", "value", "total", "n"):
             if key in value:
-                return _scalar(value[key])
+                return _scalar(value[key], fact)
         return None
     if isinstance(value, list):
-        return len(value)
+        if fact == "components":
+            return len(value)
+        if fact == "genus" and all(isinstance(v, int) for v in value):
+            return sum(value)
+        return None
     return value
 
 
-def _lookup(obj: Any, names: tuple[str, ...]) -> Any:
-    wanted = {n.lower() for n in names}
+def _lookup(obj: Any, fact: str) -> Any:
+    wanted = {n.lower() for n in _ALIASES[fact]}
     for key, value in _walk(obj):
         if key.lower() in wanted:
-            got = _scalar(value)
+            got = _scalar(value, fact)
             if got is not None:
                 return got
     return None
@@ -194,7 +199,7 @@ def record_answers(rec: dict) -> Answers:
         err = rec.get("error")
         raise ToolFailed(f"status {rec.get('status')}: {err}")
     stats = rec.get("stats", rec)
-    got = {fact: _lookup(stats, names) for fact, names in _ALIASES.items()}
+    got = {fact: _lookup(stats, fact) for fact in _ALIASES}
     if got["closed"] is None and got["boundary_edges"] is not None:
         got["closed"] = got["boundary_edges"] == 0 and not got["nonmanifold_edges"]
         got["closed_inferred"] = True

@@ -247,7 +247,6 @@ def _fans_and_loops(
     A boundary loop links the two end fans of each boundary edge, so two holes touching at a
     pinch vertex stay two loops.
     """
-    n_corners = src.size
 
     def next_corner(h: np.ndarray) -> np.ndarray:
         return h - h % 3 + (h % 3 + 1) % 3

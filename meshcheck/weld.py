@@ -58,7 +58,9 @@ def exact_groups(vertices: np.ndarray) -> np.ndarray:
     same_key = run_key[1:] == run_key[:-1]
     same_point = same_key & (ordered_bits[1:] == ordered_bits[:-1]).all(axis=1)
     if (same_key & ~same_point).any():
-        order, ordered_bits = _resolve_collisions(order, ordered_bits, run_key, same_key, same_point)
+        order, ordered_bits = _resolve_collisions(
+            order, ordered_bits, run_key, same_key, same_point
+        )
         same_point = (run_key[1:] == run_key[:-1]) & (ordered_bits[1:] == ordered_bits[:-1]).all(
             axis=1
         )

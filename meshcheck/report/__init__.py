@@ -13,6 +13,11 @@ from typing import Any
 FORMATTERS: dict[str, tuple[str, str]] = {
     "text": ("meshcheck.report.text", "render"),
     "json": ("meshcheck.report.json_report", "render"),
+    "jsonl": ("meshcheck.report.jsonl", "render"),
+    "csv": ("meshcheck.report.csv_report", "render"),
+    "sarif": ("meshcheck.report.sarif", "render"),
+    "junit": ("meshcheck.report.junit", "render"),
+    "github": ("meshcheck.report.github", "render"),
 }
 
 
