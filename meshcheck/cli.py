@@ -78,9 +78,8 @@ def main() -> None:
 @click.option(
     "--fail-on",
     type=click.Choice(["error", "warning", "info"]),
-    default="error",
-    show_default=True,
-    help="Lowest severity that makes the exit code 1.",
+    default=None,
+    help="Lowest severity that makes the exit code 1  [default: error].",
 )
 @click.option("--no-weld", is_flag=True, help="Analyse the authored indices, no weld.")
 @click.option(
@@ -91,7 +90,9 @@ def main() -> None:
 )
 @click.option("--expect-genus", type=click.IntRange(min=0), metavar="N")
 @click.option("--expect-components", type=click.IntRange(min=0), metavar="N")
-@click.option("--allow-open", is_flag=True, help="Open surfaces are intended: holes are info.")
+@click.option(
+    "--allow-open", is_flag=True, default=None, help="Open surfaces are intended: holes are info."
+)
 @click.option("--exit-zero", is_flag=True, help="Report, but exit 0 whatever is found.")
 @click.option("-q", "--quiet", is_flag=True, help="Only files that fail, and the summary.")
 @click.option(
@@ -114,6 +115,52 @@ def main() -> None:
     show_default=True,
     help="Hairline-crack distance as a fraction of the bounding-box diagonal.",
 )
+@click.option(
+    "-j",
+    "--jobs",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Worker processes  [default: the CPU count].",
+)
+@click.option(
+    "--timeout",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    help="Seconds per file before its worker is stopped (MC010)  [default: 60].",
+)
+@click.option(
+    "--max-memory",
+    type=ByteSize(),
+    default="0",
+    help="Address-space limit per worker, e.g. 8GiB (0: none).",
+)
+@click.option("--include", multiple=True, help="Only files matching these gitignore-style globs.")
+@click.option("--exclude", multiple=True, help="Skip files matching these gitignore-style globs.")
+@click.option("--follow-symlinks", is_flag=True, help="Follow symlinks when walking folders.")
+@click.option(
+    "--config",
+    "config_path",
+    type=click.Path(dir_okay=False, exists=True),
+    help="Config file (default: meshcheck.toml or pyproject.toml, searched upward).",
+)
+@click.option("--isolated", is_flag=True, help="Ignore config files.")
+@click.option(
+    "--baseline",
+    type=click.Path(dir_okay=False, exists=True),
+    help="Report only findings that are new or worse than this baseline.",
+)
+@click.option(
+    "--write-baseline",
+    type=click.Path(dir_okay=False),
+    help="Record today's findings as the baseline (then exit 0).",
+)
+@click.option(
+    "--cache-dir",
+    type=click.Path(file_okay=False),
+    default=None,
+    help="Result cache folder  [default: the user cache folder].",
+)
+@click.option("--no-cache", is_flag=True, help="Do not read or write the result cache.")
 def check(
     paths,
     fmt,
@@ -134,10 +181,30 @@ def check(
     max_faces,
     high_degree,
     crack_tolerance,
+    jobs,
+    timeout,
+    max_memory,
+    include,
+    exclude,
+    follow_symlinks,
+    config_path,
+    isolated,
+    baseline,
+    write_baseline,
+    cache_dir,
+    no_cache,
 ) -> None:
     """Check mesh files (folders stand for the mesh files under them)."""
+    from meshcheck.config import ConfigError, find_config, load_config
     from meshcheck.options import CheckOptions
 
+    try:
+        config = load_config(None if isolated else (config_path or find_config()))
+    except ConfigError as error:
+        raise click.UsageError(str(error)) from None
+    conf = config.values
+    if weld_tolerance is None and not no_weld:
+        weld_tolerance = conf.get("weld-tolerance")
     if no_weld and weld_tolerance is not None:
         raise click.UsageError("--no-weld and --weld-tolerance contradict each other")
     if weld_tolerance is not None and not weld_tolerance > 0:
@@ -146,29 +213,71 @@ def check(
         mode = os.stat(path).st_mode
         if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
             raise click.UsageError(f"{path!r} is not a regular file or folder")
-    if output and any(
-        os.path.exists(p) and os.path.samefile(p, output) for p in paths if os.path.exists(output)
-    ):
-        raise click.UsageError("--output names an input file; meshcheck never writes over input")
+    for target in (output, write_baseline):
+        if (
+            target
+            and os.path.exists(target)
+            and any(os.path.samefile(p, target) for p in paths if os.path.isfile(p))
+        ):
+            raise click.UsageError(
+                f"{target!r} is an input file; meshcheck never writes over input"
+            )
     options = CheckOptions(
         weld="none" if no_weld else ("tolerance" if weld_tolerance else "exact"),
         weld_tolerance=weld_tolerance or 0.0,
-        select=_codes(select, "--select"),
-        ignore=_codes(ignore, "--ignore"),
-        fail_on=fail_on,
+        select=_codes(select, "--select") or conf.get("select", ()),
+        ignore=_codes(ignore, "--ignore") or conf.get("ignore", ()),
+        fail_on=fail_on or conf.get("fail-on", "error"),
         expect_genus=expect_genus,
         expect_components=expect_components,
-        allow_open=allow_open,
+        allow_open=conf.get("allow-open", False) if allow_open is None else allow_open,
         timings=timings,
         max_file_size=max_file_size,
         max_faces=max_faces,
         high_degree=high_degree,
         crack_tolerance=crack_tolerance,
     )
-    from meshcheck.report import formatter, summarize
-    from meshcheck.runner import check_paths
+    from meshcheck.discover import Selection, discover
 
-    reports = check_paths(paths, options)
+    selection = Selection(
+        include=tuple(include) or conf.get("include", ()),
+        exclude=tuple(exclude) or conf.get("exclude", ()),
+        follow_symlinks=follow_symlinks,
+    )
+    files = list(
+        discover(
+            paths,
+            selection,
+            warn=lambda m: click.echo(f"meshcheck: warning: {_printable(m)}", err=True),
+        )
+    )
+    if cache_dir is None and not no_cache:
+        from meshcheck.cache import default_dir
+
+        cache_dir = default_dir()
+    reports = _run(
+        files,
+        options,
+        config,
+        jobs or conf.get("jobs"),
+        timeout or conf.get("timeout"),
+        max_memory,
+        None if no_cache else cache_dir,
+        quiet,
+    )
+    from meshcheck.report import formatter, summarize
+
+    if write_baseline:
+        from meshcheck import baseline as baseline_module
+
+        _write_atomic(write_baseline, baseline_module.dump(reports))
+    if baseline:
+        from meshcheck import baseline as baseline_module
+
+        try:
+            reports = baseline_module.apply(reports, baseline_module.load(baseline))
+        except baseline_module.BaselineError as error:
+            raise click.UsageError(str(error)) from None
     summary = summarize(reports, options.fail_severity)
     use_color = _want_color(color, output)
     text = formatter(fmt)(reports, options, summary, color=use_color, quiet=quiet)
@@ -176,7 +285,45 @@ def check(
         _write_atomic(output, text)
     else:
         click.echo(text, nl=False, color=use_color)
-    sys.exit(int(exit_code(reports, options, exit_zero)))
+    sys.exit(int(exit_code(reports, options, exit_zero or bool(write_baseline))))
+
+
+def _printable(text: str) -> str:
+    from meshcheck.report.text import printable
+
+    return printable(text)
+
+
+def _run(files, options, config, jobs, timeout, max_memory, cache_dir, quiet):
+    """One file in this process; several on supervised workers, with a progress bar on a TTY."""
+    from meshcheck.batch import default_jobs, run_batch
+    from meshcheck.runner import check_path
+
+    if len(files) == 1 and timeout is None:
+        return [check_path(files[0], config.options_for(files[0], options), cache_dir=cache_dir)]
+    show = sys.stderr.isatty() and not quiet and len(files) > 1
+    bar = None
+    if show:
+        bar = click.progressbar(
+            length=len(files), label="checking", file=sys.stderr, show_pos=True, show_eta=True
+        )
+        bar.__enter__()
+    try:
+        return run_batch(
+            files,
+            lambda path: config.options_for(path, options),
+            jobs=jobs or default_jobs(),
+            timeout=timeout or 60.0,
+            memory_limit=max_memory,
+            cache_dir=cache_dir,
+            progress=(lambda _report: bar.update(1)) if bar else None,
+        )
+    except KeyboardInterrupt:
+        click.echo("\nmeshcheck: interrupted; workers stopped", err=True)
+        sys.exit(130)
+    finally:
+        if bar:
+            bar.__exit__(None, None, None)
 
 
 def exit_code(reports, options, exit_zero: bool) -> ExitCode:

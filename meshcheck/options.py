@@ -69,6 +69,12 @@ class CheckOptions:
         dropped = max((len(p) for p in self.ignore if code.startswith(p)), default=-1)
         return chosen >= 0 and chosen > dropped
 
+    def cache_dict(self) -> dict:
+        """Everything that changes a file's report (the cache key's options part)."""
+        data = asdict(self)
+        data.pop("timings")
+        return data
+
     def as_report_dict(self) -> dict:
         data = asdict(self)
         return {

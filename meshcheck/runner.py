@@ -6,7 +6,6 @@ failure becomes an error record with a code, so one bad file never stops a run.
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -16,7 +15,7 @@ from meshcheck.checks import ALL, BY_CODE
 from meshcheck.checks.base import Check
 from meshcheck.errors import MeshReadError
 from meshcheck.findings import Finding, Severity
-from meshcheck.io import MESH_EXTENSIONS, format_of
+from meshcheck.io import format_of
 from meshcheck.options import CheckOptions
 
 
@@ -33,10 +32,36 @@ class FileReport:
     source: dict[str, Any] | None = None
     timings: dict[str, float] | None = None
     verdict: str = ""
+    baselined_error: bool = False  # an unreadable file already recorded in the baseline
+
+    @classmethod
+    def from_dict(cls, record: dict[str, Any]) -> FileReport:
+        """Rebuild a report from its JSON record (the cache stores these)."""
+        findings = tuple(
+            Finding(
+                f["code"],
+                f["name"],
+                Severity.parse(f["severity"]),
+                f["message"],
+                int(f["count"]),
+                tuple(int(i) for i in f["sample"]),
+            )
+            for f in record["findings"]
+        )
+        return cls(
+            path=record["path"],
+            status=record["status"],
+            format=record["format"],
+            stats=record["stats"],
+            findings=findings,
+            error=record["error"],
+            source=record["source"],
+            verdict=record["verdict"],
+        )
 
     def worst(self) -> Severity | None:
         if self.status == "error":
-            return Severity.ERROR
+            return None if self.baselined_error else Severity.ERROR
         return max((f.severity for f in self.findings), default=None)
 
     def fails(self, threshold: Severity) -> bool:
@@ -79,7 +104,9 @@ def severity_for(check: Check, options: CheckOptions) -> Severity:
     return check.severity
 
 
-def error_report(path: str, code: str, message: str, options: CheckOptions) -> FileReport:
+def error_report(
+    path: str, code: str, message: str, options: CheckOptions | None = None
+) -> FileReport:
     return FileReport(
         path=path,
         status="error",
@@ -91,10 +118,15 @@ def error_report(path: str, code: str, message: str, options: CheckOptions) -> F
     )
 
 
-def check_path(path: str, options: CheckOptions) -> FileReport:
-    """Analyse one file; every failure becomes an error record, never an exception."""
+def check_path(path: str, options: CheckOptions, cache_dir: str | None = None) -> FileReport:
+    """Analyse one file; every failure becomes an error record, never an exception.
+
+    With `cache_dir`, a report for the same bytes, meshcheck version and options is reused.
+    """
     try:
-        return _analyse(path, options)
+        if cache_dir is None:
+            return _analyse(path, options)
+        return _cached(path, options, cache_dir)
     except MeshReadError as error:
         return error_report(path, error.code, error.message, options)
     except MemoryError:
@@ -104,16 +136,37 @@ def check_path(path: str, options: CheckOptions) -> FileReport:
         return error_report(path, "MC090", message, options)
 
 
-def _analyse(path: str, options: CheckOptions) -> FileReport:
+def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
+    from dataclasses import replace
+
+    from meshcheck import cache
+    from meshcheck.io import read_bytes, reader_for
+
+    reader_for(path)  # refuse an unknown extension before reading
+    data = read_bytes(path, options.max_file_size)
+    entry = cache.key(data, cache.options_digest(options))
+    hit = cache.get(cache_dir, entry)
+    if hit is not None:
+        try:
+            return replace(FileReport.from_dict(hit), path=path)
+        except (KeyError, TypeError, ValueError):
+            pass  # a corrupt entry is ignored, then overwritten
+    report = _analyse(path, options, data)
+    if report.status == "ok" or report.error["code"] not in ("MC090",):
+        cache.put(cache_dir, entry, replace(report, timings=None).to_dict())
+    return report
+
+
+def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> FileReport:
     import numpy as np
 
     from meshcheck import geometry, stats, topology
     from meshcheck.checks.base import Context
-    from meshcheck.io import load
+    from meshcheck.io import load, load_bytes
     from meshcheck.weld import weld
 
     clock = _Clock(options.timings)
-    mesh = load(path, options.max_file_size)
+    mesh = load(path, options.max_file_size) if data is None else load_bytes(path, data)
     if mesh.faces.shape[0] > options.max_faces:
         raise MeshReadError(
             "MC008", f"{mesh.faces.shape[0]} triangles, above --max-faces {options.max_faces}"
@@ -251,22 +304,8 @@ def verdict(stats: dict[str, Any], findings: Iterable[Finding]) -> str:
     return ", ".join(problems) + f" ({shells})"
 
 
-def discover(paths: Iterable[str]) -> Iterator[str]:
-    """Expand folders into their mesh files, sorted; files are passed through as given."""
-    for path in paths:
-        if os.path.isdir(path):
-            found = []
-            for root, dirs, files in os.walk(path):
-                dirs.sort()
-                for name in files:
-                    full = os.path.join(root, name)
-                    if name.lower().endswith(MESH_EXTENSIONS) and os.path.isfile(full):
-                        found.append(full)
-            yield from sorted(found)
-        else:
-            yield path
-
-
 def check_paths(paths: Iterable[str], options: CheckOptions) -> list[FileReport]:
-    """Analyse many files in order (the batch issue adds workers)."""
+    """Analyse many files in this process, in order (the CLI uses workers: meshcheck.batch)."""
+    from meshcheck.discover import discover
+
     return [check_path(p, options) for p in discover(paths)]

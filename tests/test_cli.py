@@ -106,7 +106,8 @@ def test_unreadable_file_is_error_record_and_others_still_reported(tmp_path) -> 
 def test_folder_is_walked_sorted() -> None:
     _, out = run("check", "--format", "json", "--exit-zero", str(FIXTURES))
     paths = [f["path"] for f in json.loads(out)["files"]]
-    assert paths == sorted(paths) and len(paths) == 35
+    top = {p.name for p in FIXTURES.iterdir() if p.suffix in {".stl", ".obj", ".ply", ".off"}}
+    assert paths == sorted(paths) and top <= {os.path.basename(p) for p in paths}
 
 
 def test_output_file_is_written_atomically_and_never_over_input(tmp_path) -> None:

@@ -71,8 +71,13 @@ def read_bytes(path: str, max_file_size: int) -> bytes:
 
 def load(path: str, max_file_size: int = 4 << 30) -> Mesh:
     """Read `path` with the reader its extension names."""
+    reader_for(path)
+    return load_bytes(path, read_bytes(path, max_file_size))
+
+
+def load_bytes(path: str, data: bytes) -> Mesh:
+    """Parse bytes already read from `path` (the extension picks the reader)."""
     reader = reader_for(path)
-    data = read_bytes(path, max_file_size)
     if not data:
         raise MeshReadError("MC002", "the file is empty (0 bytes)")
     return reader(data)

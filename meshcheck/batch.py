@@ -1,0 +1,169 @@
+"""Many files on long-lived worker processes, under a supervisor that isolates each file.
+
+Each worker takes file after file (no interpreter start per file). The supervisor gives every
+file a deadline: a worker past its `--timeout` is killed and the file becomes an MC010 record;
+a worker that dies (a segfault in a native library, the OOM killer) turns its file into an
+MC014 record; either way a fresh worker takes over and every other file is still reported.
+Results are keyed by input position, so the report is the same for any number of workers.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import signal
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from meshcheck.options import CheckOptions
+
+
+@dataclass
+class _Worker:
+    process: Any
+    conn: Connection
+    task: tuple[int, str] | None = None
+    started: float = 0.0
+
+
+def _worker_main(conn: Connection, memory_limit: int, cache_dir: str | None) -> None:
+    """Worker loop: receive (index, path, options), send (index, report dict)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the supervisor handles Ctrl-C
+    if memory_limit:
+        try:
+            import resource
+
+            resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
+        except (ImportError, ValueError, OSError):
+            pass
+    from meshcheck.runner import check_path
+
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return
+        if message is None:
+            return
+        index, path, options = message
+        report = check_path(path, options, cache_dir=cache_dir)
+        conn.send((index, report))
+
+
+def _context():
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+
+
+def run_batch(
+    paths: Sequence[str],
+    options_for: Callable[[str], CheckOptions],
+    jobs: int,
+    timeout: float | None,
+    memory_limit: int = 0,
+    cache_dir: str | None = None,
+    progress: Callable[[Any], None] | None = None,
+) -> list[Any]:
+    """Analyse `paths` on `jobs` workers; returns FileReports in input order."""
+    from meshcheck.runner import error_report
+
+    ctx = _context()
+    results: list[Any] = [None] * len(paths)
+    pending = list(enumerate(paths))[::-1]  # pop() from the end keeps input order
+    workers: list[_Worker] = []
+
+    def spawn() -> _Worker:
+        parent, child = ctx.Pipe()
+        process = ctx.Process(target=_worker_main, args=(child, memory_limit, cache_dir))
+        process.daemon = True
+        process.start()
+        child.close()
+        return _Worker(process, parent)
+
+    def assign(worker: _Worker) -> None:
+        if pending:
+            index, path = pending.pop()
+            worker.task = (index, path)
+            worker.started = time.monotonic()
+            worker.conn.send((index, path, options_for(path)))
+        else:
+            worker.task = None
+
+    def finish(index: int, report: Any) -> None:
+        results[index] = report
+        if progress:
+            progress(report)
+
+    def replace_worker(worker: _Worker) -> None:
+        worker.process.kill()
+        worker.process.join(5)
+        worker.conn.close()
+        workers.remove(worker)
+        if pending:
+            fresh = spawn()
+            workers.append(fresh)
+            assign(fresh)
+
+    try:
+        for _ in range(max(1, min(jobs, len(paths)))):
+            worker = spawn()
+            workers.append(worker)
+            assign(worker)
+        while any(w.task for w in workers):
+            busy = [w for w in workers if w.task]
+            wait_for = None
+            if timeout:
+                now = time.monotonic()
+                wait_for = max(0.0, min(w.started + timeout - now for w in busy))
+            ready = wait([w.conn for w in busy], timeout=wait_for)
+            for worker in busy:
+                if worker.conn not in ready:
+                    continue
+                index, path = worker.task
+                try:
+                    got_index, report = worker.conn.recv()
+                except (EOFError, OSError):
+                    worker.process.join(5)
+                    finish(index, error_report(path, "MC014", _death(worker.process.exitcode)))
+                    replace_worker(worker)
+                    continue
+                finish(got_index, report)
+                assign(worker)
+            if timeout:
+                now = time.monotonic()
+                for worker in [w for w in workers if w.task and now - w.started > timeout]:
+                    index, path = worker.task
+                    message = f"timed out after {timeout:g} s (the worker was stopped)"
+                    finish(index, error_report(path, "MC010", message))
+                    replace_worker(worker)
+    finally:
+        for worker in workers:
+            with contextlib.suppress(OSError, ValueError):
+                worker.conn.send(None)
+        for worker in workers:
+            worker.process.join(1)
+            if worker.process.is_alive():
+                worker.process.kill()
+                worker.process.join(1)
+    return results
+
+
+def _death(exitcode: int | None) -> str:
+    if exitcode is not None and exitcode < 0:
+        try:
+            name = signal.Signals(-exitcode).name
+        except ValueError:
+            name = "unknown"
+        return f"the worker analysing this file crashed (signal {-exitcode}, {name})"
+    return f"the worker analysing this file exited unexpectedly (status {exitcode})"
+
+
+def default_jobs() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover (not Linux)
+        return max(1, os.cpu_count() or 1)

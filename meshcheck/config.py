@@ -1,0 +1,187 @@
+"""The repository's config: `[tool.meshcheck]` in pyproject.toml, or meshcheck.toml.
+
+Found from the current folder upward (meshcheck.toml wins over pyproject.toml in the same
+folder); command-line flags override it. Validation is strict: an unknown key or a bad value is
+a ConfigError naming the key and the file, which the CLI turns into exit code 2.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from meshcheck.options import CheckOptions
+
+_TOP_KEYS = {
+    "select", "ignore", "per-file-ignores", "fail-on", "weld-tolerance", "exclude", "include",
+    "jobs", "expect", "allow-open", "timeout",
+}  # fmt: skip
+_EXPECT_KEYS = {"closed", "genus", "components", "allow-open"}
+
+
+class ConfigError(Exception):
+    """A config file that cannot be used; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class Config:
+    path: str | None = None
+    values: dict[str, Any] = field(default_factory=dict)
+    per_file_ignores: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    expectations: tuple[tuple[str, dict[str, Any]], ...] = ()
+
+    @property
+    def root(self) -> str:
+        return os.path.dirname(os.path.abspath(self.path)) if self.path else os.getcwd()
+
+    def options_for(self, path: str, base: CheckOptions) -> CheckOptions:
+        """The options for one file: per-file ignores and expectations matched on its path."""
+        if not self.per_file_ignores and not self.expectations:
+            return base
+        rel = os.path.relpath(os.path.abspath(path), self.root).replace(os.sep, "/")
+        options = base
+        for pattern, codes in self.per_file_ignores:
+            if _matches(pattern, rel):
+                options = replace(options, ignore=options.ignore + codes)
+        for pattern, expect in self.expectations:
+            if _matches(pattern, rel):
+                changes: dict[str, Any] = {}
+                if "genus" in expect:
+                    changes["expect_genus"] = expect["genus"]
+                if "components" in expect:
+                    changes["expect_components"] = expect["components"]
+                if expect.get("allow-open") or expect.get("closed") is False:
+                    changes["allow_open"] = True
+                if expect.get("closed") is True:
+                    changes["allow_open"] = False
+                options = replace(options, **changes)
+        return options
+
+
+def _matches(pattern: str, rel: str) -> bool:
+    import pathspec
+
+    return pathspec.GitIgnoreSpec.from_lines([pattern]).match_file(rel)
+
+
+def find_config(start: str | None = None) -> str | None:
+    """The nearest meshcheck.toml, or pyproject.toml with a [tool.meshcheck] table."""
+    folder = os.path.abspath(start or os.getcwd())
+    while True:
+        candidate = os.path.join(folder, "meshcheck.toml")
+        if os.path.isfile(candidate):
+            return candidate
+        pyproject = os.path.join(folder, "pyproject.toml")
+        if os.path.isfile(pyproject) and _has_tool_table(pyproject):
+            return pyproject
+        parent = os.path.dirname(folder)
+        if parent == folder:
+            return None
+        folder = parent
+
+
+def _has_tool_table(path: str) -> bool:
+    try:
+        with open(path, "rb") as handle:
+            return "meshcheck" in tomllib.load(handle).get("tool", {})
+    except (OSError, tomllib.TOMLDecodeError):
+        return False
+
+
+def load_config(path: str | None) -> Config:
+    """Read and validate a config file (None: no config)."""
+    if path is None:
+        return Config()
+    try:
+        with open(path, "rb") as handle:
+            data = tomllib.load(handle)
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"{path}: not valid TOML: {error}") from None
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read: {error.strerror}") from None
+    if os.path.basename(path) == "pyproject.toml":
+        data = data.get("tool", {}).get("meshcheck", {})
+        where = f"{path} [tool.meshcheck]"
+    else:
+        data = data.get("tool", {}).get("meshcheck", data)
+        where = path
+    unknown = sorted(set(data) - _TOP_KEYS)
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(_TOP_KEYS))})"
+        )
+    values = {
+        k: _check_value(k, v, where)
+        for k, v in data.items()
+        if k not in ("per-file-ignores", "expect")
+    }
+    ignores = data.get("per-file-ignores", {})
+    if not isinstance(ignores, dict):
+        raise ConfigError(f"{where}: 'per-file-ignores' must be a table of glob = [codes]")
+    per_file = tuple(
+        (str(glob), _codes(codes, f"{where}: per-file-ignores {glob!r}"))
+        for glob, codes in ignores.items()
+    )
+    expect = data.get("expect", {})
+    if not isinstance(expect, dict):
+        raise ConfigError(f"{where}: 'expect' must be a table of glob = {{closed, genus, ...}}")
+    expectations = []
+    for glob, table in expect.items():
+        if not isinstance(table, dict):
+            raise ConfigError(f"{where}: expect {glob!r} must be a table")
+        bad = sorted(set(table) - _EXPECT_KEYS)
+        if bad:
+            raise ConfigError(f"{where}: expect {glob!r}: unknown key {bad[0]!r}")
+        for key in ("genus", "components"):
+            if key in table and (
+                not isinstance(table[key], int) or isinstance(table[key], bool) or table[key] < 0
+            ):
+                raise ConfigError(f"{where}: expect {glob!r}: {key} must be a whole number ≥ 0")
+        for key in ("closed", "allow-open"):
+            if key in table and not isinstance(table[key], bool):
+                raise ConfigError(f"{where}: expect {glob!r}: {key} must be true or false")
+        expectations.append((str(glob), dict(table)))
+    return Config(path, values, per_file, tuple(expectations))
+
+
+def _codes(value: Any, where: str) -> tuple[str, ...]:
+    from meshcheck.checks import ALL
+
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ConfigError(f"{where}: must be a list of check codes")
+    for code in value:
+        if not any(c.code.startswith(code.upper()) for c in ALL):
+            raise ConfigError(f"{where}: no check code matches {code!r}")
+    return tuple(v.upper() for v in value)
+
+
+def _check_value(key: str, value: Any, where: str) -> Any:
+    if key in ("select", "ignore"):
+        return _codes(value, f"{where}: {key}")
+    if key in ("exclude", "include"):
+        if isinstance(value, str):
+            value = [value]
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise ConfigError(f"{where}: {key} must be a list of glob patterns")
+        return tuple(value)
+    if key == "fail-on":
+        if value not in ("error", "warning", "info"):
+            raise ConfigError(f"{where}: fail-on must be error, warning or info, not {value!r}")
+        return value
+    if key in ("weld-tolerance", "timeout"):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise ConfigError(f"{where}: {key} must be a number > 0")
+        return float(value)
+    if key == "jobs":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ConfigError(f"{where}: jobs must be a whole number ≥ 1")
+        return value
+    if key == "allow-open":
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: allow-open must be true or false")
+        return value
+    raise ConfigError(f"{where}: unknown key {key!r}")  # pragma: no cover (checked above)

@@ -1,0 +1,91 @@
+"""Which files a run looks at: folders walked for mesh files, sorted, with include/exclude.
+
+Patterns are gitignore-style (pathspec), matched against paths relative to the folder walked.
+Symlinks are not followed unless asked, and then loops are cut by remembering each folder's
+(device, inode). Only regular files are yielded from a walk; FIFOs, devices and sockets found
+there are skipped with a warning (a named one is a usage error, decided by the CLI).
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+
+from meshcheck.io import MESH_EXTENSIONS
+
+
+@dataclass(frozen=True)
+class Selection:
+    include: tuple[str, ...] = ()
+    exclude: tuple[str, ...] = ()
+    follow_symlinks: bool = False
+
+
+def _spec(patterns: tuple[str, ...]):
+    if not patterns:
+        return None
+    import pathspec
+
+    return pathspec.GitIgnoreSpec.from_lines(patterns)
+
+
+def discover(
+    paths: Iterable[str],
+    selection: Selection = Selection(),
+    warn: Callable[[str], None] = lambda message: None,
+) -> Iterator[str]:
+    """Expand folders into their mesh files (sorted per folder argument); files pass as given."""
+    include, exclude = _spec(selection.include), _spec(selection.exclude)
+    for path in paths:
+        if not os.path.isdir(path):
+            yield path
+            continue
+        found = []
+        for full in _walk(path, selection.follow_symlinks, warn):
+            rel = os.path.relpath(full, path).replace(os.sep, "/")
+            if exclude is not None and exclude.match_file(rel):
+                continue
+            if include is not None and not include.match_file(rel):
+                continue
+            found.append(full)
+        yield from sorted(found)
+
+
+def _walk(top: str, follow: bool, warn: Callable[[str], None]) -> Iterator[str]:
+    seen: set[tuple[int, int]] = set()
+    stack = [top]
+    while stack:
+        folder = stack.pop()
+        try:
+            info = os.stat(folder)
+        except OSError as error:
+            warn(f"{folder}: cannot read folder ({error.strerror})")
+            continue
+        key = (info.st_dev, info.st_ino)
+        if key in seen:
+            warn(f"{folder}: symlink loop, not followed again")
+            continue
+        seen.add(key)
+        try:
+            entries = sorted(os.scandir(folder), key=lambda e: e.name)
+        except OSError as error:
+            warn(f"{folder}: cannot list folder ({error.strerror})")
+            continue
+        for entry in entries:
+            try:
+                if entry.is_symlink() and not follow:
+                    continue
+                if entry.is_dir(follow_symlinks=follow):
+                    stack.append(entry.path)
+                    continue
+                if not entry.name.lower().endswith(MESH_EXTENSIONS):
+                    continue
+                mode = entry.stat(follow_symlinks=follow).st_mode
+            except OSError:
+                continue  # vanished or dangling link
+            if stat.S_ISREG(mode):
+                yield entry.path
+            else:
+                warn(f"{entry.path}: not a regular file, skipped")

@@ -1,0 +1,167 @@
+"""Batch runs: workers, isolation (crash, timeout), discovery, config, baseline, cache."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import time
+
+from click.testing import CliRunner
+
+import meshcheck.runner
+from meshcheck.cli import main
+from tests.conftest import FIXTURES
+
+
+def run(*args: str) -> tuple[int, str]:
+    result = CliRunner().invoke(main, list(args))
+    return result.exit_code, result.output
+
+
+def files_of(out: str) -> dict:
+    return {os.path.basename(f["path"]): f for f in json.loads(out)["files"]}
+
+
+def sample_folder(tmp_path, names=("torus.obj", "open_box.obj", "fin.obj", "cube_ascii.stl")):
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    for name in names:
+        shutil.copy(FIXTURES / name, folder / name)
+    return folder
+
+
+def test_jobs_do_not_change_the_report() -> None:
+    base = ("check", "--format", "json", "--exit-zero", "--no-cache", str(FIXTURES))
+    one = run(*base, "-j1")[1]
+    two = run(*base, "-j2")[1]
+    assert one == two and len(json.loads(one)["files"]) >= 35
+
+
+def test_a_crashing_file_becomes_an_mc014_record(tmp_path, monkeypatch) -> None:
+    folder = sample_folder(tmp_path)
+    shutil.copy(FIXTURES / "torus.obj", folder / "crash.obj")
+    real = meshcheck.runner._analyse
+
+    def analyse(path, options, data=None):
+        if path.endswith("crash.obj"):
+            os.kill(os.getpid(), signal.SIGSEGV)
+        return real(path, options, data)
+
+    monkeypatch.setattr(meshcheck.runner, "_analyse", analyse)
+    code, out = run("check", "--format", "json", "--no-cache", "-j2", str(folder))
+    records = files_of(out)
+    assert code == 1 and len(records) == 5
+    assert records["crash.obj"]["error"]["code"] == "MC014"
+    assert "signal 11" in records["crash.obj"]["error"]["message"]
+    assert records["torus.obj"]["status"] == "ok"
+
+
+def test_a_slow_file_times_out_as_mc010(tmp_path, monkeypatch) -> None:
+    folder = sample_folder(tmp_path, ("torus.obj",))
+    shutil.copy(FIXTURES / "torus.obj", folder / "slow.obj")
+    real = meshcheck.runner._analyse
+
+    def analyse(path, options, data=None):
+        if path.endswith("slow.obj"):
+            time.sleep(30)
+        return real(path, options, data)
+
+    monkeypatch.setattr(meshcheck.runner, "_analyse", analyse)
+    start = time.monotonic()
+    code, out = run("check", "--format", "json", "--no-cache", "--timeout", "1", str(folder))
+    assert time.monotonic() - start < 20
+    records = files_of(out)
+    assert records["slow.obj"]["error"]["code"] == "MC010"
+    assert records["torus.obj"]["status"] == "ok" and code == 1
+
+
+def test_fifo_and_symlink_loop_in_a_folder(tmp_path) -> None:
+    folder = sample_folder(tmp_path, ("torus.obj",))
+    os.mkfifo(folder / "pipe.stl")
+    (folder / "loop").symlink_to(folder)
+    runner = CliRunner()
+    result = runner.invoke(
+        main, ["check", "--format", "json", "--follow-symlinks", "--no-cache", str(folder)]
+    )
+    assert result.exit_code == 0
+    assert list(files_of(result.stdout)) == ["torus.obj"]
+    assert "not a regular file, skipped" in result.stderr and "symlink loop" in result.stderr
+    assert run("check", str(folder / "pipe.stl"))[0] == 2
+
+
+def test_include_and_exclude(tmp_path) -> None:
+    folder = sample_folder(tmp_path)
+    _, out = run("check", "--format", "json", "--exit-zero", "--exclude", "*.obj", str(folder))
+    assert list(files_of(out)) == ["cube_ascii.stl"]
+    _, out = run("check", "--format", "json", "--exit-zero", "--include", "t*", str(folder))
+    assert list(files_of(out)) == ["torus.obj"]
+
+
+def test_config_file(tmp_cwd) -> None:
+    folder = sample_folder(tmp_cwd)
+    (tmp_cwd / "meshcheck.toml").write_text(
+        'ignore = ["MC2"]\n'
+        '[per-file-ignores]\n"meshes/fin.obj" = ["MC102"]\n'
+        '[expect]\n"meshes/open_box.obj" = {allow-open = true}\n'
+        '"meshes/torus.obj" = {genus = 0}\n'
+    )
+    code, out = run("check", "--format", "json", "--no-cache", "meshes")
+    records = files_of(out)
+    assert [f["code"] for f in records["fin.obj"]["findings"]] == ["MC101"]
+    assert [(f["code"], f["severity"]) for f in records["open_box.obj"]["findings"]] == [
+        ("MC101", "info")
+    ]
+    assert [f["code"] for f in records["torus.obj"]["findings"]] == ["MC203"]
+    assert code == 1
+    (tmp_cwd / "meshcheck.toml").write_text("bogus = 1\n")
+    code, out = run("check", str(folder))
+    assert code == 2 and "unknown key 'bogus'" in out and "meshcheck.toml" in out
+    (tmp_cwd / "meshcheck.toml").write_text('fail-on = "sometimes"\n')
+    code, out = run("check", str(folder))
+    assert code == 2 and "fail-on" in out
+
+
+def test_pyproject_tool_table_is_found_from_a_subfolder(tmp_cwd, monkeypatch) -> None:
+    sample_folder(tmp_cwd, ("fin.obj",))
+    (tmp_cwd / "pyproject.toml").write_text('[tool.meshcheck]\nselect = ["MC102"]\n')
+    monkeypatch.chdir(tmp_cwd / "meshes")
+    _, out = run("check", "--format", "json", "--no-cache", "fin.obj")
+    assert [f["code"] for f in files_of(out)["fin.obj"]["findings"]] == ["MC102"]
+
+
+def test_baseline_reports_only_new_or_worse(tmp_cwd) -> None:
+    folder = sample_folder(tmp_cwd)
+    code, _ = run("check", "--write-baseline", "base.json", "--no-cache", "meshes")
+    assert code == 0
+    recorded = json.loads((tmp_cwd / "base.json").read_text())
+    assert recorded["files"]["meshes/fin.obj"] == {"MC101": 6, "MC102": 1, "MC201": 5}
+    code, out = run("check", "--baseline", "base.json", "--no-cache", "meshes")
+    assert code == 0, out
+    shutil.copy(FIXTURES / "bowtie.obj", folder / "new.obj")
+    code, out = run("check", "--format", "json", "--baseline", "base.json", "--no-cache", "meshes")
+    records = files_of(out)
+    assert code == 1 and records["new.obj"]["findings"] and not records["fin.obj"]["findings"]
+
+
+def test_cache_hit_miss_and_corruption(tmp_path, monkeypatch) -> None:
+    folder = sample_folder(tmp_path)
+    cache = tmp_path / "cache"
+    args = ("check", "--format", "json", "--exit-zero", "--cache-dir", str(cache), str(folder))
+    first = run(*args)[1]
+    entries = list(cache.rglob("*.json"))
+    assert len(entries) == 4
+
+    def boom(*_a, **_k):
+        raise RuntimeError("must not be called on a cache hit")
+
+    monkeypatch.setattr(meshcheck.runner, "_analyse", boom)
+    assert run(*args)[1] == first  # every file from the cache
+    for entry in entries:
+        entry.write_text("{not json")
+    monkeypatch.undo()
+    assert run(*args)[1] == first  # corrupt entries ignored, recomputed
+    (folder / "torus.obj").write_bytes((FIXTURES / "open_box.obj").read_bytes())
+    changed = files_of(run(*args)[1])
+    assert changed["torus.obj"]["stats"]["boundary_edges"] == 4
