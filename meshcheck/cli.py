@@ -161,6 +161,18 @@ def main() -> None:
     help="Result cache folder  [default: the user cache folder].",
 )
 @click.option("--no-cache", is_flag=True, help="Do not read or write the result cache.")
+@click.option(
+    "--executor",
+    type=click.Choice(["local", "dask"]),
+    default="local",
+    show_default=True,
+    help="Where the per-file work runs.",
+)
+@click.option(
+    "--scheduler",
+    metavar="ADDRESS",
+    help="Dask scheduler address for --executor dask, e.g. tcp://HOST:8786.",
+)
 def check(
     paths,
     fmt,
@@ -193,6 +205,8 @@ def check(
     write_baseline,
     cache_dir,
     no_cache,
+    executor,
+    scheduler,
 ) -> None:
     """Check mesh files (folders stand for the mesh files under them)."""
     from meshcheck.config import ConfigError, find_config, load_config
@@ -255,6 +269,8 @@ def check(
         from meshcheck.cache import default_dir
 
         cache_dir = default_dir()
+    if executor == "dask" and not scheduler:
+        raise click.UsageError("--executor dask needs --scheduler ADDRESS")
     reports = _run(
         files,
         options,
@@ -264,6 +280,7 @@ def check(
         max_memory,
         None if no_cache else cache_dir,
         quiet,
+        scheduler if executor == "dask" else None,
     )
     from meshcheck.report import formatter, summarize
 
@@ -294,11 +311,20 @@ def _printable(text: str) -> str:
     return printable(text)
 
 
-def _run(files, options, config, jobs, timeout, max_memory, cache_dir, quiet):
+def _run(files, options, config, jobs, timeout, max_memory, cache_dir, quiet, scheduler):
     """One file in this process; several on supervised workers, with a progress bar on a TTY."""
     from meshcheck.batch import default_jobs, run_batch
     from meshcheck.runner import check_path
 
+    if scheduler:
+        from meshcheck.executors import ExecutorError, run_dask
+
+        try:
+            return run_dask(
+                files, lambda p: config.options_for(p, options), scheduler, timeout, cache_dir
+            )
+        except ExecutorError as error:
+            raise click.UsageError(str(error)) from None
     if len(files) == 1 and timeout is None:
         return [check_path(files[0], config.options_for(files[0], options), cache_dir=cache_dir)]
     show = sys.stderr.isatty() and not quiet and len(files) > 1
