@@ -38,7 +38,7 @@ runs:
         set +e
         meshcheck check ${{ inputs.paths }} ${{ inputs.args }} --format sarif -o meshcheck.sarif
         status=$?
-        meshcheck check ${{ inputs.paths }} ${{ inputs.args }} --format github --no-cache || true
+        meshcheck check ${{ inputs.paths }} ${{ inputs.args }} --format github || true
         echo "status=$status" >> "$GITHUB_OUTPUT"
     - name: Upload SARIF
       if: ${{ inputs.upload-sarif == 'true' && always() }}

@@ -1,7 +1,10 @@
 """Readers by file extension, and `load`, the one entry point that turns a path into a Mesh.
 
 `load` refuses what is not a regular file or is larger than the limit before reading a byte,
-and turns every reader failure into a MeshReadError with a code.
+and turns every reader failure into a MeshReadError with a code. The file is opened without
+blocking and checked again on the open descriptor, so a path swapped for a FIFO or a device
+between the check and the read cannot hang the run; nothing but the named file is ever opened
+(materials and textures a mesh names are recorded, never read).
 """
 
 from __future__ import annotations
@@ -26,6 +29,10 @@ LOADERS: dict[str, tuple[str, str, str]] = {
 
 MESH_EXTENSIONS = tuple(LOADERS)
 
+#: A reader note starting with this is a format rule the file breaks but that could be read
+#: past unambiguously (a blank PLY header line, a missing `endsolid`); MC017 reports them.
+DEVIATION = "format deviation: "
+
 
 def format_of(path: str) -> str | None:
     """The format name for a path's extension (case-insensitive), or None."""
@@ -33,7 +40,7 @@ def format_of(path: str) -> str | None:
     return entry[0] if entry else None
 
 
-def reader_for(path: str) -> Callable[[bytes], Mesh]:
+def reader_for(path: str) -> Callable[..., Mesh]:
     """The reader function for a path, or MC007 for an extension no reader handles."""
     import importlib
 
@@ -42,6 +49,18 @@ def reader_for(path: str) -> Callable[[bytes], Mesh]:
         known = ", ".join(MESH_EXTENSIONS)
         raise MeshReadError("MC007", f"unsupported file type (meshcheck reads {known})")
     return getattr(importlib.import_module(entry[1]), entry[2])
+
+
+def _kind(mode: int) -> str:
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
 
 
 def read_bytes(path: str, max_file_size: int) -> bytes:
@@ -53,31 +72,49 @@ def read_bytes(path: str, max_file_size: int) -> bytes:
     except OSError as error:
         raise MeshReadError("MC009", f"cannot stat: {error.strerror}") from None
     if not stat.S_ISREG(info.st_mode):
-        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
-        raise MeshReadError("MC009", f"{kind}: only regular files are read")
+        raise MeshReadError("MC009", f"{_kind(info.st_mode)}: only regular files are read")
     if info.st_size > max_file_size:
         raise MeshReadError(
             "MC008",
             f"file is {info.st_size} bytes, above --max-file-size {max_file_size}",
         )
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)
+    flags |= getattr(os, "O_BINARY", 0)
     try:
-        with open(path, "rb") as handle:
-            return handle.read(max_file_size + 1)
+        fd = os.open(path, flags)
     except PermissionError:
         raise MeshReadError("MC009", "permission denied") from None
     except OSError as error:
+        raise MeshReadError("MC009", f"cannot open: {error.strerror}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):  # swapped between stat and open
+            raise MeshReadError("MC009", f"{_kind(mode)}: only regular files are read")
+        with os.fdopen(fd, "rb", closefd=False) as handle:
+            data = handle.read(max_file_size + 1)
+    except OSError as error:
         raise MeshReadError("MC001", f"read failed: {error.strerror}") from None
+    finally:
+        os.close(fd)
+    if len(data) > max_file_size:
+        raise MeshReadError("MC008", f"file grew above --max-file-size {max_file_size} bytes")
+    return data
 
 
-def load(path: str, max_file_size: int = 4 << 30) -> Mesh:
-    """Read `path` with the reader its extension names."""
-    reader_for(path)
-    return load_bytes(path, read_bytes(path, max_file_size))
+def load(path: str, max_file_size: int = 4 << 30, max_faces: int | None = None) -> Mesh:
+    """Read `path` with the reader its extension names.
 
-
-def load_bytes(path: str, data: bytes) -> Mesh:
-    """Parse bytes already read from `path` (the extension picks the reader)."""
+    `max_faces` lets a reader refuse (MC008) a header or record count above it before it
+    allocates anything for the faces.
+    """
     reader = reader_for(path)
+    data = read_bytes(path, max_file_size)
     if not data:
         raise MeshReadError("MC002", "the file is empty (0 bytes)")
-    return reader(data)
+    return reader(data, max_faces=max_faces)
+
+
+def refuse_faces(count: int, max_faces: int | None, what: str = "faces") -> None:
+    """MC008 when a count a reader is about to allocate for exceeds --max-faces."""
+    if max_faces is not None and count > max_faces:
+        raise MeshReadError("MC008", f"{count} {what}, above --max-faces {max_faces}")

@@ -2,7 +2,10 @@
 
 `v` and `f` lines are found by their first bytes over the whole buffer, their tokens parsed
 in bulk, and negative (relative) indices resolved against the vertex count at each face line.
-`mtllib` and texture files are recorded by name and never opened.
+Every index is checked before it is used: 0, beyond the vertex count, relative beyond the
+first vertex, not an integer, or beyond 64 bits is an error naming the line (never an
+IndexError or a wrap-around). Lines that cannot be OBJ statements are counted (a file of
+nothing else is not an OBJ file); `mtllib`/`maplib` names are recorded, never opened.
 """
 
 from __future__ import annotations
@@ -12,57 +15,88 @@ import re
 import numpy as np
 
 from meshcheck.errors import MeshReadError
+from meshcheck.io import DEVIATION, refuse_faces
 from meshcheck.io.text import (
     fan_triangulate,
+    first_out_of_range,
     normalise_text,
     polygon_size_counts,
-    strip_comments,
+    shown,
     to_float,
     to_int,
     tokenize,
 )
 from meshcheck.mesh import Mesh, SourceFacts
 
-_LEADING_SPACE = re.compile(rb"(?m)^[ \t]+")
+_LEADING_SPACE = re.compile(rb"(?m)^[ \t\v\f]+")
 _SLASH_PARTS = re.compile(rb"/[^\s]*")
-_MTLLIB = re.compile(rb"(?m)^mtllib[ \t]+([^\n]*)")
+_BARE_SLASH = re.compile(rb"(?:^|[ \t])/")
+_LIBRARY = re.compile(rb"(?m)^[ \t]*(?:mtllib|maplib)[ \t]+([^\n]*)")
+_SEPARATOR = np.zeros(256, dtype=bool)
+_SEPARATOR[[9, 10, 32]] = True  # what may follow a one-letter keyword (newline: no argument)
+#: first bytes of every statement in the OBJ specification (v vt vn vp f l p g o s mg usemtl
+#: mtllib usemap maplib cstype deg bmat step curv curv2 surf parm trim hole scrv sp end con
+#: bevel c_interp d_interp lod shadow_obj trace_obj ctech stech call csh res)
+_STATEMENT_START = np.zeros(256, dtype=bool)
+_STATEMENT_START[list(b"vflpgosmucdbtehr")] = True
 
 
-def read_obj(data: bytes) -> Mesh:
+def read_obj(data: bytes, max_faces: int | None = None) -> Mesh:
     """Read OBJ bytes into a Mesh (vertices, fan-triangulated faces, source facts)."""
-    text, notes = normalise_text(data, "obj")
-    references = tuple(m.strip().decode("utf-8", "replace")[:200] for m in _MTLLIB.findall(text))
-    text = _LEADING_SPACE.sub(b"", strip_comments(text))
+    text, notes = normalise_text(data, "obj", comment=b"#", continuations=True)
+    references = tuple(
+        m.strip().decode("utf-8", "backslashreplace")[:200] for m in _LIBRARY.findall(text)
+    )
+    text = _LEADING_SPACE.sub(b"", text)
     raw = np.frombuffer(text, dtype=np.uint8)
-    line_starts = np.concatenate(([0], np.flatnonzero(raw == 10) + 1)) if raw.size else raw
-    line_starts = line_starts[line_starts < raw.size]
-    first = raw[line_starts]
-    second = raw[np.minimum(line_starts + 1, raw.size - 1)]
-    sep = (second == 32) | (second == 9)
-    is_v = (first == ord("v")) & sep
-    is_f = (first == ord("f")) & sep
+    newline = np.flatnonzero(raw == 10)
+    starts = np.concatenate(([0], newline + 1))
+    ends = np.append(newline, raw.size)  # exclusive: each line's newline or the end of text
+    padded = np.append(raw, np.uint8(10))  # a newline after the end, so every index is valid
+    first = padded[starts]
+    second = padded[np.minimum(starts + 1, ends)]
+    one_letter = _SEPARATOR[second]
+    is_v = (first == ord("v")) & one_letter
+    is_f = (first == ord("f")) & one_letter
+    blank = starts == ends
+    unknown = np.flatnonzero(~blank & ~_STATEMENT_START[first])
     vertex_lines = np.flatnonzero(is_v)
     face_lines = np.flatnonzero(is_f)
-
-    vertices = _read_vertices(text, raw, line_starts, vertex_lines)
-    sizes, flat, face_line_no = _read_faces(text, raw, line_starts, face_lines)
+    if not vertex_lines.size and not face_lines.size:
+        if unknown.size:
+            k = int(unknown[0])
+            raise MeshReadError(
+                "MC001",
+                f"not an OBJ file: no v or f statement; line {k + 1} starts with "
+                f"{shown(text[starts[k] : starts[k] + 12])}",
+            )
+        raise MeshReadError("MC002", "the OBJ file holds no vertices and no faces")
+    refuse_faces(int(face_lines.size), max_faces, "face records")
+    lengths = ends - starts + 1  # with the newline (the last line may lack one: harmless)
+    vertices = _read_vertices(text, lengths, vertex_lines)
+    sizes, flat = _read_faces(text, lengths, face_lines)
 
     vertices_before = np.searchsorted(vertex_lines, face_lines)  # v lines above each f line
-    before_per_index = np.repeat(vertices_before, sizes)
     n_vertices = vertices.shape[0]
-    resolved = np.where(flat < 0, before_per_index + flat, flat - 1)
-    bad = (flat == 0) | (resolved < 0) | (resolved >= n_vertices)
-    if flat.size and bad.any():
-        k = int(np.argmax(bad))
-        poly = int(np.searchsorted(np.cumsum(sizes), k, side="right"))
-        line = int(face_line_no[poly]) + 1
+    resolved = np.where(flat < 0, np.repeat(vertices_before, sizes) + flat, flat - 1)
+    poly, k = first_out_of_range(resolved, n_vertices, sizes)  # 0 resolves to -1: caught
+    if k >= 0:
+        before = int(vertices_before[poly])
+        relative = f"-1..-{before} relative to this line" if before else "none relative"
         raise MeshReadError(
             "MC003",
-            f"face on line {line}: index {int(flat[k])} is out of range "
-            f"(OBJ indices are 1..{n_vertices} or -1..-{int(vertices_before[poly])} here)",
+            f"face on line {int(face_lines[poly]) + 1}: index {int(flat[k])} is out of range "
+            f"(OBJ indices are 1..{n_vertices}, {relative})",
         )
     faces, face_source = fan_triangulate(sizes, resolved)
     short = np.flatnonzero(sizes < 3)
+    if unknown.size:
+        k = int(unknown[0])
+        notes = (
+            *notes,
+            DEVIATION + f"{unknown.size} lines are not OBJ statements and were ignored "
+            f"(first: line {k + 1}, {shown(text[starts[k] : starts[k] + 12])})",
+        )
     source = SourceFacts(
         format="obj",
         encoding="ascii",
@@ -78,23 +112,21 @@ def read_obj(data: bytes) -> Mesh:
     return Mesh(vertices=vertices, faces=faces, source=source, face_source=face_source)
 
 
-def _select_lines(raw: np.ndarray, line_starts: np.ndarray, chosen: np.ndarray) -> bytes:
-    """The bytes of the chosen lines (each keeps its newline), cut out with one mask."""
-    line_of_byte = np.cumsum(np.concatenate(([0], raw[:-1] == 10)), dtype=np.int64)
-    keep = np.zeros(line_starts.size + 1, dtype=bool)
+def _select_lines(text: bytes, lengths: np.ndarray, chosen: np.ndarray) -> bytes:
+    """The bytes of the chosen lines (each keeps its newline), cut out with one byte mask."""
+    keep = np.zeros(lengths.size, dtype=bool)
     keep[chosen] = True
-    return raw[keep[line_of_byte]].tobytes()
+    mask = np.repeat(keep, lengths)[: len(text)]
+    return np.frombuffer(text, dtype=np.uint8)[mask].tobytes()
 
 
-def _read_vertices(
-    text: bytes, raw: np.ndarray, line_starts: np.ndarray, vertex_lines: np.ndarray
-) -> np.ndarray:
+def _read_vertices(text: bytes, lengths: np.ndarray, vertex_lines: np.ndarray) -> np.ndarray:
     if vertex_lines.size == 0:
         return np.zeros((0, 3), dtype=np.float64)
-    tokens = tokenize(_select_lines(raw, line_starts, vertex_lines))
-    per_line = np.bincount(tokens.line, minlength=vertex_lines.size)
-    if per_line.size and per_line.min() < 4:
-        k = int(np.argmin(per_line))
+    tokens = tokenize(_select_lines(text, lengths, vertex_lines))
+    per_line = np.bincount(tokens.line, minlength=vertex_lines.size)[: vertex_lines.size]
+    if per_line.min() < 4:
+        k = int(np.argmax(per_line < 4))
         raise MeshReadError(
             "MC001",
             f"vertex on line {int(vertex_lines[k]) + 1} has "
@@ -103,23 +135,31 @@ def _read_vertices(
     line_first = np.concatenate(([0], np.cumsum(per_line)[:-1]))
     take = (line_first[:, None] + np.arange(1, 4)).ravel()
     words = tokens.words
-    return to_float([words[i] for i in take.tolist()], "OBJ vertex").reshape(-1, 3)
+    where = lambda k: f"line {int(vertex_lines[k // 3]) + 1}"  # noqa: E731
+    return to_float([words[i] for i in take.tolist()], "OBJ vertex", where).reshape(-1, 3)
 
 
 def _read_faces(
-    text: bytes, raw: np.ndarray, line_starts: np.ndarray, face_lines: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return (polygon sizes, concatenated raw indices as written, line index per polygon)."""
+    text: bytes, lengths: np.ndarray, face_lines: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return (polygon sizes, concatenated raw indices as written)."""
     if face_lines.size == 0:
         empty = np.zeros(0, dtype=np.int64)
-        return empty, empty, empty
-    chunk = _SLASH_PARTS.sub(b"", _select_lines(raw, line_starts, face_lines))
-    tokens = tokenize(chunk)
+        return empty, empty
+    chunk = _select_lines(text, lengths, face_lines)
+    bare = _BARE_SLASH.search(chunk)
+    if bare:
+        k = chunk.count(b"\n", 0, bare.start())
+        raise MeshReadError(
+            "MC001", f"face on line {int(face_lines[k]) + 1}: an index group without a vertex"
+        )
+    tokens = tokenize(_SLASH_PARTS.sub(b"", chunk))
     per_line = np.bincount(tokens.line, minlength=face_lines.size)[: face_lines.size]
     is_keyword = np.zeros(len(tokens.words), dtype=bool)
     line_first = np.concatenate(([0], np.cumsum(per_line)[:-1]))
     is_keyword[line_first] = True
+    index_at = np.flatnonzero(~is_keyword)
     words = tokens.words
-    index_words = [words[i] for i in np.flatnonzero(~is_keyword).tolist()]
-    flat = to_int(index_words, "OBJ face")
-    return per_line - 1, flat, face_lines
+    where = lambda k: f"line {int(face_lines[tokens.line[index_at[k]]]) + 1}"  # noqa: E731
+    flat = to_int([words[i] for i in index_at.tolist()], "OBJ face", where)
+    return per_line - 1, flat

@@ -1,8 +1,12 @@
 """OFF reader (and its COFF/NOFF/STOFF variants): a token stream whose records may wrap lines.
 
-Vertices are a fixed number of tokens each, so they are one reshape. Face records are
-`n i1 … in [colour]`: when every record is on its own line the line structure gives each
-record's length (vectorised); when records wrap, the stream is walked record by record.
+The header counts are claims: before anything is allocated they are bounded by the tokens
+that follow (a vertex needs its coordinates, a face at least its size), so a 40-byte file
+declaring 10⁹ vertices is MC013 at once. Vertices are a fixed number of tokens each, so they
+are one reshape. Face records are `n i1 … in [colour]`: when every record is on its own line
+the line structure gives each record's length (vectorised); when records wrap, the stream is
+walked record by record (the one per-record loop, bounded by the tokens present). Tokens
+after the last declared face are trailing data (MC016), never silently dropped.
 """
 
 from __future__ import annotations
@@ -12,11 +16,14 @@ import re
 import numpy as np
 
 from meshcheck.errors import MeshReadError
+from meshcheck.io import refuse_faces
 from meshcheck.io.text import (
+    Tokens,
     fan_triangulate,
+    first_out_of_range,
     normalise_text,
     polygon_size_counts,
-    strip_comments,
+    shown,
     to_float,
     to_int,
     tokenize,
@@ -25,63 +32,95 @@ from meshcheck.mesh import Mesh, SourceFacts
 
 _KEYWORD = re.compile(r"^(ST)?(C)?(N)?(4)?(n)?OFF$")
 _GLUED = re.compile(rb"^((?:ST)?C?N?4?n?OFF)(\d+)$")
+_COUNT = re.compile(rb"^[+-]?[0-9]+$")
 
 
-def read_off(data: bytes) -> Mesh:
+def read_off(data: bytes, max_faces: int | None = None) -> Mesh:
     """Read OFF bytes into a Mesh."""
-    text, notes = normalise_text(data, "off")
-    tokens = tokenize(strip_comments(text))
-    words, word_line = tokens.words, tokens.line
-    if not words:
-        raise MeshReadError("MC001", "OFF file holds no data")
-    glued = _GLUED.match(words[0])
+    text, notes = normalise_text(data, "off", comment=b"#")
+    tokens = tokenize(text)
+    if not tokens.words:
+        raise MeshReadError("MC002", "the OFF file holds no data (only comments or whitespace)")
+    glued = _GLUED.match(tokens.words[0])
     if glued:  # "OFF8 6 12": the keyword written against the first count
-        words = [glued.group(1), glued.group(2), *words[1:]]
-        word_line = np.concatenate([word_line[:1], word_line])
+        tokens = Tokens(
+            [glued.group(1), glued.group(2), *tokens.words[1:]],
+            np.concatenate([tokens.line[:1], tokens.line]),
+            np.concatenate([tokens.start[:1], tokens.start]),
+            tokens.n_lines,
+            tokens.size,
+        )
         notes = (*notes, "header keyword joined to the vertex count")
+    words, line = tokens.words, tokens.line
     pos = 0
     per_vertex = 3
     keyword = words[0].decode("latin-1")
     match = _KEYWORD.match(keyword)
+    colour = False
     if match:
-        texture, colour, normal, four, ndim = match.groups()
+        texture, colour_flag, normal, four, ndim = match.groups()
         if four or ndim:
             raise MeshReadError("MC007", f"OFF variant {keyword!r} (not 3-D) is not supported")
-        per_vertex += 3 * bool(normal) + 4 * bool(colour) + 2 * bool(texture)
+        colour = bool(colour_flag)
+        per_vertex += 3 * bool(normal) + 4 * colour + 2 * bool(texture)
         pos = 1
+        if len(words) > 1 and words[1].upper() == b"BINARY":
+            raise MeshReadError("MC007", "binary OFF ('OFF BINARY') is not supported")
     elif keyword.endswith("OFF"):
-        raise MeshReadError("MC007", f"unknown OFF variant {keyword!r}")
+        raise MeshReadError("MC007", f"unknown OFF variant {shown(words[0])}")
+    elif not _COUNT.match(words[0]):
+        raise MeshReadError(
+            "MC001",
+            f"not an OFF file: line {int(line[0]) + 1} starts with {shown(words[0])}, "
+            "neither 'OFF' nor a vertex count",
+        )
     if len(words) < pos + 3:
         raise MeshReadError("MC013", "truncated: OFF header needs vertex, face and edge counts")
-    nv, nf, _ = (int(x) for x in to_int(words[pos : pos + 3], "OFF header counts"))
+    nv, nf, _ = (_count(words[pos + i], what, line[pos + i]) for i, what in enumerate(_HEADER))
     if nv < 0 or nf < 0:
-        raise MeshReadError("MC001", f"OFF header counts are negative: {nv} {nf}")
+        raise MeshReadError(
+            "MC001", f"OFF header (line {int(line[pos]) + 1}): negative counts {nv} {nf}"
+        )
+    header_line = int(line[pos]) + 1
     pos += 3
-    vertex_end = pos + nv * per_vertex
-    if vertex_end > len(words) and colour:
+    remaining = len(words) - pos
+    if nv * per_vertex > remaining and colour:
         per_vertex -= 1  # COFF with RGB instead of RGBA
-        vertex_end = pos + nv * per_vertex
-    if vertex_end > len(words):
+    if nv * per_vertex > remaining:
         raise MeshReadError(
             "MC013",
-            f"truncated: OFF header declares {nv} vertices, the file holds "
-            f"{(len(words) - pos) // per_vertex}",
+            f"truncated: the OFF header (line {header_line}) declares {nv} vertices, the file "
+            f"holds {remaining // per_vertex}",
         )
-    block = to_float(words[pos:vertex_end], "OFF vertex").reshape(nv, per_vertex)
+    vertex_end = pos + nv * per_vertex
+    if nf > len(words) - vertex_end:  # every face record has at least its size token
+        raise MeshReadError(
+            "MC013",
+            f"truncated: the OFF header (line {header_line}) declares {nf} faces, the file "
+            f"holds at most {len(words) - vertex_end} more records",
+        )
+    refuse_faces(nf, max_faces, "face records")
+    where = lambda k: f"line {int(line[pos + k]) + 1}"  # noqa: E731
+    block = to_float(words[pos:vertex_end], "OFF vertex", where).reshape(nv, per_vertex)
     vertices = np.ascontiguousarray(block[:, :3])
-    sizes, flat = _read_faces(words, word_line, vertex_end, nf)
-    if flat.size:
-        bad = (flat < 0) | (flat >= nv)
-        if bad.any():
-            k = int(np.argmax(bad))
-            record = int(np.searchsorted(np.cumsum(sizes), k, side="right"))
-            raise MeshReadError(
-                "MC003",
-                f"face {record}: vertex index {int(flat[k])} is out of range "
-                f"(the file has {nv} vertices)",
-            )
+    sizes, flat, record_start, used = _read_faces(tokens, vertex_end, nf)
+    record, k = first_out_of_range(flat, nv, sizes)
+    if k >= 0:
+        raise MeshReadError(
+            "MC003",
+            f"face {record} (line {int(line[record_start[record]]) + 1}): vertex index "
+            f"{int(flat[k])} is out of range (the file has {nv} vertices, 0..{nv - 1})",
+        )
     faces, face_source = fan_triangulate(sizes, flat)
     short = np.flatnonzero(sizes < 3)
+    trailing = 0
+    if used < len(words):
+        trailing = tokens.size - int(tokens.start[used])
+        notes = (
+            *notes,
+            f"{len(words) - used} tokens ({trailing} bytes) after the last declared face "
+            f"(from line {int(line[used]) + 1}) not read",
+        )
     source = SourceFacts(
         format="off",
         encoding="ascii",
@@ -91,61 +130,81 @@ def read_off(data: bytes) -> Mesh:
         found={"vertices": nv, "faces": int(sizes.size)},
         short_faces=int(short.size),
         short_face_records=tuple(int(i) for i in short[:20]),
+        trailing_bytes=trailing,
         notes=notes,
     )
     return Mesh(vertices=vertices, faces=faces, source=source, face_source=face_source)
 
 
+_HEADER = ("vertex count", "face count", "edge count")
+
+
+def _count(word: bytes, what: str, line: int) -> int:
+    if not _COUNT.match(word):
+        raise MeshReadError(
+            "MC001", f"OFF header (line {int(line) + 1}): {what} {shown(word)} is not an integer"
+        )
+    return int(word)
+
+
 def _read_faces(
-    words: list[bytes], line: np.ndarray, start: int, nf: int
-) -> tuple[np.ndarray, np.ndarray]:
+    tokens: Tokens, start: int, nf: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """(sizes, flat indices, first token of each record, first token after the last record)."""
+    words, line = tokens.words, tokens.line
     if nf == 0:
         empty = np.zeros(0, dtype=np.int64)
-        return empty, empty
-    if start >= len(words):
-        raise MeshReadError("MC013", f"truncated: OFF header declares {nf} faces, none follow")
-    rest_lines = line[start:]
-    line_ids, first, length = np.unique(rest_lines, return_index=True, return_counts=True)
-    del line_ids
+        return empty, empty, empty, start
+    _, first, length = np.unique(line[start:], return_index=True, return_counts=True)
     if first.size >= nf:
-        heads = to_int([words[start + i] for i in first[:nf].tolist()], "OFF face size")
-        if (
-            (heads >= 0).all()
-            and (length[:nf] >= heads + 1).all()
-            and (length[:nf] <= heads + 5).all()
-        ):
-            return _gather(words, start + first[:nf], heads)
-    return _walk(words, start, nf)
+        heads = [words[start + i] for i in first[:nf].tolist()]
+        where = lambda k: f"line {int(line[start + first[k]]) + 1}"  # noqa: E731
+        sizes = to_int(heads, "OFF face size", where, huge_code="MC001")
+        fits = (sizes >= 0) & (length[:nf] >= sizes + 1) & (length[:nf] <= sizes + 5)
+        if fits.all():  # one record per line, at most 4 colour values after the indices
+            record_start = start + first[:nf]
+            used = int(record_start[-1] + length[nf - 1])
+            return (*_gather(tokens, record_start, sizes), record_start, used)
+    record_start, sizes, used = _walk(tokens, start, nf)
+    return (*_gather(tokens, record_start, sizes), record_start, used)
 
 
-def _gather(words: list[bytes], record_start: np.ndarray, sizes: np.ndarray):
+def _gather(tokens: Tokens, record_start: np.ndarray, sizes: np.ndarray):
+    words = tokens.words
     total = int(sizes.sum())
     record_of = np.repeat(np.arange(sizes.size), sizes)
     within = np.arange(total) - np.repeat(np.cumsum(sizes) - sizes, sizes)
     at = record_start[record_of] + 1 + within
-    return sizes.astype(np.int64), to_int([words[i] for i in at.tolist()], "OFF face index")
+    where = lambda k: f"line {int(tokens.line[at[k]]) + 1}"  # noqa: E731
+    flat = to_int([words[i] for i in at.tolist()], "OFF face index", where)
+    return sizes.astype(np.int64), flat
 
 
-def _walk(words: list[bytes], start: int, nf: int) -> tuple[np.ndarray, np.ndarray]:
+def _walk(tokens: Tokens, start: int, nf: int) -> tuple[np.ndarray, np.ndarray, int]:
     """Records wrap across lines: follow the stream (`n` then n indices), no colours allowed."""
-    sizes = np.empty(nf, dtype=np.int64)
+    words = tokens.words
+    sizes = np.empty(nf, dtype=np.int64)  # nf <= tokens left, checked by the caller
     record_start = np.empty(nf, dtype=np.int64)
     pos = start
     total = len(words)
     for record in range(nf):
         if pos >= total:
             raise MeshReadError(
-                "MC013", f"truncated: OFF header declares {nf} faces, the file holds {record}"
+                "MC013", f"truncated: the OFF header declares {nf} faces, the file holds {record}"
             )
-        try:
-            n = int(words[pos])
-        except ValueError:
+        at = f"face {record} (line {int(tokens.line[pos]) + 1})"
+        if not _COUNT.match(words[pos]):
+            raise MeshReadError("MC001", f"OFF {at}: size {shown(words[pos])} is not an integer")
+        n = int(words[pos])
+        if n < 0:
+            raise MeshReadError("MC001", f"OFF {at}: negative size {n}")
+        if pos + 1 + n > total:
             raise MeshReadError(
-                "MC001", f"OFF face {record}: size {words[pos][:20]!r} is not an integer"
-            ) from None
-        if n < 0 or pos + 1 + n > total:
-            raise MeshReadError("MC013", f"truncated: OFF face {record} is cut short")
+                "MC013",
+                f"truncated: OFF {at} declares {n} indices, the file ends after "
+                f"{total - pos - 1}",
+            )
         sizes[record] = n
         record_start[record] = pos
         pos += 1 + n
-    return _gather(words, record_start, sizes)
+    return record_start, sizes, pos

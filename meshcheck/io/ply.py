@@ -1,25 +1,35 @@
 """PLY reader: ascii and binary (both byte orders), any scalar types, any list count type.
 
-Declared element counts are bounded by what the body can hold before anything is allocated.
-Binary elements of fixed-size records are one `np.frombuffer`; a face element whose lists all
-have the same length is one structured read too. Mixed polygon sizes in a binary file need
-one sequential walk over the record offsets (the only per-record loop, and only then).
+The header is parsed line by line up to the line that is exactly `end_header` (a comment that
+mentions it does not end the header), with the header's own line ending (LF, CRLF or CR), so
+the first body byte is never guessed. Declared element counts are claims: each is bounded by
+what the remaining body can hold (count × smallest record size, or lines for ascii) before
+anything is allocated, and every element is accounted for, so bytes or lines after the last
+one are reported as trailing data (MC016). Binary elements of fixed-size records are one
+`np.frombuffer`; a face element whose lists all have the same length is one structured read
+too. Mixed polygon sizes in a binary file need one sequential walk over the record offsets
+(the only per-record loop, and only then).
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from meshcheck.errors import MeshReadError
+from meshcheck.io import DEVIATION, refuse_faces
 from meshcheck.io.text import (
     fan_triangulate,
+    first_out_of_range,
     normalise_text,
     polygon_size_counts,
+    shown,
     to_float,
     to_int,
     tokenize,
+    wide_encoding,
 )
 from meshcheck.mesh import Mesh, SourceFacts
 
@@ -32,6 +42,8 @@ _TYPES = {
 _FORMATS = {"ascii": "", "binary_little_endian": "<", "binary_big_endian": ">"}
 _INDEX_NAMES = ("vertex_indices", "vertex_index")
 _PLURAL = {"vertex": "vertices", "face": "faces"}
+_DIGITS = re.compile(r"^[0-9]+$")
+_HEADER_KEYS = ("format", "element", "property", "comment", "obj_info", "end_header")
 
 
 @dataclass(frozen=True)
@@ -46,31 +58,38 @@ class _Element:
     name: str
     count: int
     properties: tuple[_Property, ...]
+    line: int  # header line of its `element` statement (1-based)
 
 
-def read_ply(data: bytes) -> Mesh:
+def read_ply(data: bytes, max_faces: int | None = None) -> Mesh:
     """Read PLY bytes into a Mesh."""
-    encoding, elements, body_offset = _parse_header(data)
+    encoding, elements, body_offset, notes = _parse_header(data)
+    face_el = _find(elements, "face")
+    if face_el is not None:
+        refuse_faces(face_el.count, max_faces, "face records")
     order = _FORMATS[encoding]
     body = memoryview(data)[body_offset:]
-    arrays = _read_binary(body, elements, order) if order else _read_ascii(bytes(body), elements)
+    if order:
+        arrays, trailing = _read_binary(body, elements, order)
+    else:
+        arrays, trailing = _read_ascii(bytes(body), elements)
     vertex_el = _find(elements, "vertex")
     vertices = arrays.get("vertex", np.zeros((0, 3)))
     sizes, flat = arrays.get("face", (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)))
     n_vertices = vertices.shape[0]
-    if flat.size:
-        bad = (flat < 0) | (flat >= n_vertices)
-        if bad.any():
-            k = int(np.argmax(bad))
-            record = int(np.searchsorted(np.cumsum(sizes), k, side="right"))
-            raise MeshReadError(
-                "MC003",
-                f"face {record}: vertex index {int(flat[k])} is out of range "
-                f"(the file has {n_vertices} vertices)",
-            )
+    record, k = first_out_of_range(flat, n_vertices, sizes)
+    if k >= 0:
+        raise MeshReadError(
+            "MC003",
+            f"face {record}: vertex index {int(flat[k])} is out of range "
+            f"(the file has {n_vertices} vertices, 0..{n_vertices - 1})",
+        )
     faces, face_source = fan_triangulate(sizes, flat)
     short = np.flatnonzero(sizes < 3)
     x_type = next(p.type for p in vertex_el.properties if p.name == "x") if vertex_el else "f4"
+    if trailing:
+        what = "bytes" if order else "bytes of extra lines"
+        notes = (*notes, f"{trailing} {what} after the last element not read")
     source = SourceFacts(
         format="ply",
         encoding="ascii" if not order else encoding,
@@ -81,6 +100,8 @@ def read_ply(data: bytes) -> Mesh:
         found={"vertices": n_vertices, "faces": int(sizes.size)},
         short_faces=int(short.size),
         short_face_records=tuple(int(i) for i in short[:20]),
+        trailing_bytes=trailing,
+        notes=notes,
     )
     return Mesh(vertices=vertices, faces=faces, source=source, face_source=face_source)
 
@@ -89,83 +110,149 @@ def _find(elements: tuple[_Element, ...], name: str) -> _Element | None:
     return next((e for e in elements if e.name == name), None)
 
 
-def _parse_header(data: bytes) -> tuple[str, tuple[_Element, ...], int]:
+def _header_end(data: bytes) -> tuple[bytes, int | None]:
+    """(line ending of the header, offset of the body or None when there is no end_header)."""
     if not data.startswith(b"ply"):
-        raise MeshReadError("MC001", "not a PLY file: it does not start with 'ply'")
-    end = -1
-    for marker in (b"end_header\n", b"end_header\r\n", b"end_header\r", b"end_header"):
-        end = data.find(marker, 0, 1 << 20)
-        if end >= 0:
-            body_offset = end + len(marker)
-            break
-    if end < 0:
-        raise MeshReadError("MC013", "PLY header has no 'end_header' line")
-    header, _ = normalise_text(data[:end], "ply")
+        wide = wide_encoding(data)
+        if wide:
+            raise MeshReadError("MC012", f"text is {wide} encoded; a PLY header must be ASCII")
+        raise MeshReadError(
+            "MC001", f"not a PLY file: it starts with {shown(data[:12])}, not 'ply'"
+        )
+    rest = data[3:5]
+    eol = b"\r\n" if rest == b"\r\n" else rest[:1]
+    if eol not in (b"\n", b"\r", b"\r\n"):
+        raise MeshReadError("MC001", f"not a PLY file: the first line is {shown(data[:20])}")
+    end = re.search(re.escape(eol) + rb"end_header[ \t]*" + re.escape(eol), data)
+    if end is None:
+        tail = re.search(re.escape(eol) + rb"end_header[ \t]*$", data)  # header-only file
+        return eol, len(data) if tail else None
+    return eol, end.end()
+
+
+def _parse_header(data: bytes) -> tuple[str, tuple[_Element, ...], int, tuple[str, ...]]:
+    eol, body_offset = _header_end(data)
+    header_bytes = data if body_offset is None else data[:body_offset]
+    lines = header_bytes.decode("latin-1").split(eol.decode())
+    if body_offset is None:
+        lines = lines[:-1]  # the last line may be cut short: judge only complete lines
+    notes: list[str] = ["CRLF header line endings"] if eol == b"\r\n" else []
+    if eol == b"\r":
+        notes.append("CR header line endings")
     encoding = ""
     elements: list[_Element] = []
     current: list[_Property] | None = None
-    for number, line in enumerate(header.decode("latin-1").split("\n")[1:], start=2):
+    for number, line in enumerate(lines[1:], start=2):
         words = line.split()
-        if not words or words[0] in ("comment", "obj_info"):
+        if not words:
+            if body_offset is not None and number < len(lines):
+                notes.append(DEVIATION + f"blank line {number} in the PLY header")
             continue
         key = words[0]
+        if key in ("comment", "obj_info"):
+            continue
+        if key == "end_header":
+            break
         if key == "format":
             if len(words) < 2 or words[1] not in _FORMATS:
-                raise MeshReadError("MC007", f"PLY header line {number}: unknown format {line!r}")
+                raise MeshReadError(
+                    "MC007", f"PLY header line {number}: unknown format {shown(line.encode())}"
+                )
             encoding = words[1]
         elif key == "element":
-            if len(words) != 3 or not words[2].isdigit():
-                raise MeshReadError("MC001", f"PLY header line {number}: bad element {line!r}")
+            if len(words) != 3 or not _DIGITS.match(words[2]):
+                raise MeshReadError(
+                    "MC001", f"PLY header line {number}: bad element {shown(line.encode())}"
+                )
+            if any(e.name == words[1] for e in elements):
+                raise MeshReadError(
+                    "MC001", f"PLY header line {number}: element {words[1]!r} declared twice"
+                )
             current = []
-            elements.append(_Element(words[1], int(words[2]), ()))
+            elements.append(_Element(words[1], int(words[2]), (), number))
         elif key == "property":
             if current is None:
                 raise MeshReadError("MC001", f"PLY header line {number}: property before element")
-            current.append(_parse_property(words, number, line))
-            elements[-1] = _Element(elements[-1].name, elements[-1].count, tuple(current))
+            prop = _parse_property(words, number, line)
+            if any(p.name == prop.name for p in current):
+                raise MeshReadError(
+                    "MC001", f"PLY header line {number}: property {prop.name!r} declared twice"
+                )
+            current.append(prop)
+            last = elements[-1]
+            elements[-1] = _Element(last.name, last.count, tuple(current), last.line)
         else:
-            raise MeshReadError("MC001", f"PLY header line {number}: unknown keyword {key!r}")
+            hint = "" if body_offset is not None else " ('end_header' is missing)"
+            raise MeshReadError(
+                "MC001",
+                f"PLY header line {number}: {shown(line.encode())} is not a header line{hint}",
+            )
+    if body_offset is None:
+        raise MeshReadError(
+            "MC013", "truncated: the file ends inside the PLY header (no 'end_header' line)"
+        )
     if not encoding:
         raise MeshReadError("MC001", "PLY header has no 'format' line")
     _check_elements(elements)
-    return encoding, tuple(elements), body_offset
+    return encoding, tuple(elements), body_offset, tuple(notes)
 
 
 def _parse_property(words: list[str], number: int, line: str) -> _Property:
     if len(words) == 5 and words[1] == "list":
         count_type, item_type = _TYPES.get(words[2]), _TYPES.get(words[3])
         if count_type is None or item_type is None or count_type[0] == "f":
-            raise MeshReadError("MC007", f"PLY header line {number}: bad list types {line!r}")
+            raise MeshReadError(
+                "MC007", f"PLY header line {number}: bad list types {shown(line.encode())}"
+            )
         return _Property(words[4], item_type, count_type)
     if len(words) == 3 and words[1] in _TYPES:
         return _Property(words[2], _TYPES[words[1]])
-    raise MeshReadError("MC007", f"PLY header line {number}: unknown property type {line!r}")
+    raise MeshReadError(
+        "MC007", f"PLY header line {number}: unknown property type {shown(line.encode())}"
+    )
 
 
 def _check_elements(elements: list[_Element]) -> None:
     vertex = next((e for e in elements if e.name == "vertex"), None)
     if vertex is None:
         raise MeshReadError("MC001", "PLY header declares no 'vertex' element")
-    names = [p.name for p in vertex.properties]
+    names = {p.name: p for p in vertex.properties}
     if not all(axis in names for axis in "xyz"):
-        raise MeshReadError("MC001", "PLY vertex element lacks x, y and z properties")
+        raise MeshReadError(
+            "MC001", f"PLY vertex element (header line {vertex.line}) lacks x, y and z properties"
+        )
+    if any(names[axis].count_type for axis in "xyz"):
+        raise MeshReadError(
+            "MC007", f"PLY vertex element (header line {vertex.line}): x, y, z must be scalars"
+        )
     face = next((e for e in elements if e.name == "face"), None)
-    if face is not None and not any(
-        p.count_type and p.name in _INDEX_NAMES for p in face.properties
-    ):
-        raise MeshReadError("MC001", "PLY face element has no vertex_indices list")
+    if face is None:
+        return
+    index = next((p for p in face.properties if p.count_type and p.name in _INDEX_NAMES), None)
+    if index is None:
+        raise MeshReadError(
+            "MC001", f"PLY face element (header line {face.line}) has no vertex_indices list"
+        )
+    if index.type[0] == "f":
+        raise MeshReadError(
+            "MC007",
+            f"PLY face element (header line {face.line}): vertex indices of a float type",
+        )
 
 
 def _scalar_dtype(element: _Element, order: str) -> np.dtype:
-    return np.dtype([(p.name or f"_{i}", order + p.type) for i, p in enumerate(element.properties)])
+    return np.dtype([(p.name, order + p.type) for p in element.properties])
 
 
-def _read_binary(body: memoryview, elements: tuple[_Element, ...], order: str) -> dict:
+def _read_binary(
+    body: memoryview, elements: tuple[_Element, ...], order: str
+) -> tuple[dict, int]:
+    """Every element in order: the geometry is kept, the rest only measured."""
     out: dict = {}
     offset = 0
     for element in elements:
-        if element.name not in ("vertex", "face") and "face" in out and "vertex" in out:
-            break  # nothing after the geometry is needed
+        if not element.properties or not element.count:
+            continue  # records of zero bytes
         remaining = len(body) - offset
         if all(p.count_type is None for p in element.properties):
             dtype = _scalar_dtype(element, order)
@@ -176,16 +263,16 @@ def _read_binary(body: memoryview, elements: tuple[_Element, ...], order: str) -
                     f"truncated: element '{element.name}' declares {element.count} records "
                     f"({need} bytes) but {remaining} bytes remain",
                 )
-            records = np.frombuffer(body, dtype=dtype, count=element.count, offset=offset)
-            offset += need
             if element.name == "vertex":
+                records = np.frombuffer(body, dtype=dtype, count=element.count, offset=offset)
                 out["vertex"] = _xyz(records)
+            offset += need
         else:
             sizes, flat, used = _binary_lists(body, offset, element, order)
             offset += used
             if element.name == "face":
                 out["face"] = (sizes, flat)
-    return out
+    return out, len(body) - offset
 
 
 def _xyz(records: np.ndarray) -> np.ndarray:
@@ -208,9 +295,7 @@ def _binary_lists(
             f"truncated: element '{element.name}' declares {element.count} records, "
             f"at least {element.count * smallest} bytes, but {remaining} bytes remain",
         )
-    if element.count == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), 0
-    first_counts = _peek_counts(body, offset, props, order)
+    first_counts = _peek_counts(body, offset, element, order)
     uniform = _uniform_dtype(props, first_counts, order)
     if uniform is not None and element.count * uniform.itemsize <= remaining:
         records = np.frombuffer(body, dtype=uniform, count=element.count, offset=offset)
@@ -221,26 +306,49 @@ def _binary_lists(
         )
         if same:
             index_prop = _index_position(props)
-            flat = records[f"l_{index_prop}"].astype(np.int64).reshape(-1)
-            sizes = np.full(element.count, first_counts[index_prop], dtype=np.int64)
+            if index_prop is None:
+                return _no_lists(), element.count * uniform.itemsize
+            n = first_counts[index_prop]
+            flat = (
+                records[f"l_{index_prop}"].astype(np.int64).reshape(-1)
+                if n
+                else np.zeros(0, dtype=np.int64)
+            )
+            sizes = np.full(element.count, n, dtype=np.int64)
             return sizes, flat, element.count * uniform.itemsize
     return _walk_lists(body, offset, element, order)
 
 
-def _index_position(props: tuple[_Property, ...]) -> int:
-    return next(i for i, p in enumerate(props) if p.count_type and p.name in _INDEX_NAMES)
+def _no_lists() -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
 
 
-def _peek_counts(body: memoryview, offset: int, props: tuple[_Property, ...], order: str) -> dict:
+def _index_position(props: tuple[_Property, ...]) -> int | None:
+    return next((i for i, p in enumerate(props) if p.count_type and p.name in _INDEX_NAMES), None)
+
+
+def _peek_counts(body: memoryview, offset: int, element: _Element, order: str) -> dict:
+    """The list lengths of the first record (bounded by the bytes that remain)."""
     counts: dict[int, int] = {}
-    for i, p in enumerate(props):
+    for i, p in enumerate(element.properties):
         if p.count_type:
             ctype = np.dtype(order + p.count_type)
             if offset + ctype.itemsize > len(body):
-                raise MeshReadError("MC013", "truncated inside a list record")
+                raise MeshReadError(
+                    "MC013", f"truncated: {element.name} 0 is cut short inside a list length"
+                )
             n = int(np.frombuffer(body, dtype=ctype, count=1, offset=offset)[0])
+            item = np.dtype(p.type).itemsize
+            if n < 0:
+                raise MeshReadError("MC001", f"{element.name} 0: negative list length {n}")
+            if offset + ctype.itemsize + n * item > len(body):
+                raise MeshReadError(
+                    "MC013",
+                    f"truncated: {element.name} 0 declares a list of {n} items "
+                    f"({n * item} bytes) but {len(body) - offset - ctype.itemsize} bytes remain",
+                )
             counts[i] = n
-            offset += ctype.itemsize + n * np.dtype(p.type).itemsize
+            offset += ctype.itemsize + n * item
         else:
             offset += np.dtype(p.type).itemsize
     return counts
@@ -253,8 +361,6 @@ def _uniform_dtype(props: tuple[_Property, ...], counts: dict, order: str) -> np
             fields.append((f"n_{i}", order + p.count_type))
             if counts[i] > 0:
                 fields.append((f"l_{i}", order + p.type, (counts[i],)))
-            elif p.name in _INDEX_NAMES:
-                return None
         else:
             fields.append((f"s_{i}", order + p.type))
     return np.dtype(fields)
@@ -267,48 +373,62 @@ def _walk_lists(
     props = element.properties
     index_prop = _index_position(props)
     raw = bytes(body[offset:])
-    buf = np.frombuffer(raw, dtype=np.uint8)
     layout = [
         (np.dtype(order + (p.count_type or p.type)), np.dtype(p.type).itemsize, p.count_type)
         for p in props
     ]
-    starts = np.empty(element.count, dtype=np.int64)
-    counts = np.empty(element.count, dtype=np.int64)
+    byteorder = "little" if order == "<" else "big"
+    starts = np.empty(element.count, dtype=np.int64)  # count <= bytes left, checked above
+    counts = np.zeros(element.count, dtype=np.int64)
     position = 0
     size = len(raw)
+    name = element.name
     for record in range(element.count):
         for i, (head, item_size, is_list) in enumerate(layout):
             if is_list:
                 if position + head.itemsize > size:
                     raise MeshReadError(
-                        "MC013", f"truncated: face {record} of {element.count} is cut short"
+                        "MC013",
+                        f"truncated: {name} {record} of {element.count} is cut short "
+                        "inside a list length",
                     )
                 n = int.from_bytes(
-                    raw[position : position + head.itemsize],
-                    "little" if order == "<" else "big",
-                    signed=head.kind == "i",
+                    raw[position : position + head.itemsize], byteorder, signed=head.kind == "i"
                 )
                 if n < 0:
-                    raise MeshReadError("MC001", f"face {record}: negative list length {n}")
-                if i == index_prop:
-                    starts[record] = position + head.itemsize
-                    counts[record] = n
-                position += head.itemsize + n * item_size
-            else:
+                    raise MeshReadError("MC001", f"{name} {record}: negative list length {n}")
                 position += head.itemsize
-    if position > size:
-        raise MeshReadError("MC013", f"truncated: the last of {element.count} faces is cut short")
+                if position + n * item_size > size:
+                    raise MeshReadError(
+                        "MC013",
+                        f"truncated: {name} {record} of {element.count} declares {n} list "
+                        f"items ({n * item_size} bytes) but {size - position} bytes remain",
+                    )
+                if i == index_prop:
+                    starts[record] = position
+                    counts[record] = n
+                position += n * item_size
+            else:
+                if position + head.itemsize > size:
+                    raise MeshReadError(
+                        "MC013", f"truncated: {name} {record} of {element.count} is cut short"
+                    )
+                position += head.itemsize
+    if index_prop is None:
+        return *_no_lists(), position
     item = np.dtype(order + props[index_prop].type)
     total = int(counts.sum())
     record_of = np.repeat(np.arange(element.count), counts)
     within = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
     byte_at = starts[record_of] + within * item.itemsize
+    buf = np.frombuffer(raw, dtype=np.uint8)
     gathered = buf[byte_at[:, None] + np.arange(item.itemsize)].reshape(-1).tobytes()
     flat = np.frombuffer(gathered, dtype=item).astype(np.int64)
     return counts, flat, position
 
 
-def _read_ascii(body: bytes, elements: tuple[_Element, ...]) -> dict:
+def _read_ascii(body: bytes, elements: tuple[_Element, ...]) -> tuple[dict, int]:
+    """One record per non-empty line; every element's lines are counted, the geometry parsed."""
     text, _ = normalise_text(body, "ply")
     tokens = tokenize(text)
     per_line = np.bincount(tokens.line, minlength=tokens.n_lines)
@@ -319,8 +439,8 @@ def _read_ascii(body: bytes, elements: tuple[_Element, ...]) -> dict:
     out: dict = {}
     cursor = 0
     for element in elements:
-        if "face" in out and "vertex" in out:
-            break
+        if not element.properties:
+            continue
         if cursor + element.count > record_lines.size:
             raise MeshReadError(
                 "MC013",
@@ -329,48 +449,65 @@ def _read_ascii(body: bytes, elements: tuple[_Element, ...]) -> dict:
             )
         first = record_first[cursor : cursor + element.count]
         length = record_len[cursor : cursor + element.count]
+        lines = record_lines[cursor : cursor + element.count]
         cursor += element.count
         if element.name == "vertex":
-            out["vertex"] = _ascii_vertices(words, first, length, element)
+            out["vertex"] = _ascii_vertices(words, first, length, lines, element)
         elif element.name == "face":
-            out["face"] = _ascii_faces(words, first, length, element)
-    return out
+            out["face"] = _ascii_faces(words, first, length, lines, element)
+    trailing = 0
+    if cursor < record_lines.size:
+        trailing = tokens.size - int(tokens.start[record_first[cursor]])
+    return out, trailing
 
 
-def _ascii_vertices(words: list, first: np.ndarray, length: np.ndarray, element: _Element):
+def _ascii_vertices(
+    words: list, first: np.ndarray, length: np.ndarray, lines: np.ndarray, element: _Element
+) -> np.ndarray:
     names = [p.name for p in element.properties]
     if any(p.count_type for p in element.properties):
         raise MeshReadError("MC007", "PLY vertex element with list properties is not supported")
     if length.size and (length != len(names)).any():
         k = int(np.argmax(length != len(names)))
         raise MeshReadError(
-            "MC001", f"vertex {k}: {int(length[k])} values, the header declares {len(names)}"
+            "MC001",
+            f"vertex {k} (body line {int(lines[k]) + 1}): {int(length[k])} values, the header "
+            f"declares {len(names)}",
         )
     columns = [names.index(axis) for axis in "xyz"]
     take = (first[:, None] + np.array(columns)).ravel()
-    return to_float([words[i] for i in take.tolist()], "PLY vertex").reshape(-1, 3)
+    where = lambda k: f"vertex {k // 3} (body line {int(lines[k // 3]) + 1})"  # noqa: E731
+    return to_float([words[i] for i in take.tolist()], "PLY", where).reshape(-1, 3)
 
 
-def _ascii_faces(words: list, first: np.ndarray, length: np.ndarray, element: _Element):
+def _ascii_faces(
+    words: list, first: np.ndarray, length: np.ndarray, lines: np.ndarray, element: _Element
+) -> tuple[np.ndarray, np.ndarray]:
     """Walk the properties in order with one cursor per record (vectorised over records)."""
     n = first.size
     cursor = first.copy()
     sizes = flat = None
     end = first + length
+    at_record = lambda k: f"face {k} (body line {int(lines[k]) + 1})"  # noqa: E731
     for prop in element.properties:
         if prop.count_type is None:
             cursor = cursor + 1
             continue
-        counts = to_int([words[i] for i in np.minimum(cursor, len(words) - 1).tolist()], "list")
-        if (counts < 0).any() or (cursor + 1 + counts > end).any():
-            k = int(np.argmax((counts < 0) | (cursor + 1 + counts > end)))
-            raise MeshReadError("MC001", f"face {k}: list length does not match its line")
+        heads = [words[i] for i in np.minimum(cursor, len(words) - 1).tolist()]
+        counts = to_int(heads, "PLY list length", at_record, huge_code="MC001")
+        wrong = (counts < 0) | (cursor >= end) | (counts > end - cursor - 1)
+        if wrong.any():
+            k = int(np.argmax(wrong))
+            raise MeshReadError(
+                "MC001", f"PLY {at_record(k)}: list length {int(counts[k])} does not match its line"
+            )
         if prop.name in _INDEX_NAMES:
             total = int(counts.sum())
             record_of = np.repeat(np.arange(n), counts)
             within = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
             at = cursor[record_of] + 1 + within
-            flat = to_int([words[i] for i in at.tolist()], "PLY face index")
+            where = lambda k: at_record(int(record_of[k]))  # noqa: E731
+            flat = to_int([words[i] for i in at.tolist()], "PLY index in", where)
             sizes = counts
         cursor = cursor + 1 + counts
     if sizes is None or flat is None:  # excluded by _check_elements; kept for type narrowing

@@ -1,65 +1,74 @@
 """STL reader: binary or ASCII decided by size (84 + 50·n), never by the word `solid`.
 
 Many CAD exporters write binary files whose 80-byte header starts with `solid`, so the header
-text proves nothing; the size equation does. STL is a triangle soup: every triangle gets three
-vertices of its own and the weld (not this reader) joins them.
+text proves nothing; the size equation does. The count field is a claim: it is checked against
+the size before anything is allocated. When the size is exactly 84 + 50·n for another n the
+records are unambiguous and n are read (MC005 says so); a file shorter than its count is
+truncated (MC013, naming the record it ends in); a longer one has trailing bytes (MC016).
+ASCII STL is parsed as a token stream with numpy masks over the keywords, so every facet is
+checked for exactly three vertices and every error names its facet and line.
+STL is a triangle soup: every triangle gets three vertices of its own and the weld (not this
+reader) joins them.
 """
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from meshcheck.errors import MeshReadError
-from meshcheck.io.text import normalise_text, to_float
+from meshcheck.io import DEVIATION, refuse_faces
+from meshcheck.io.text import normalise_text, shown, to_float, tokenize, wide_encoding
 from meshcheck.mesh import Mesh, SourceFacts
 
 _RECORD = np.dtype(
     [("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")]
 )  # 50 bytes per triangle
-_VERTEX = re.compile(rb"vertex\s+(\S+)\s+(\S+)\s+(\S+)")
-_NORMAL = re.compile(rb"facet\s+normal\s+(\S+)\s+(\S+)\s+(\S+)")
+_TEXT_BYTES = np.ones(256, dtype=bool)
+_TEXT_BYTES[[*range(9), *range(14, 32), 127]] = False  # control bytes never in ASCII STL
 
 
-def read_stl(data: bytes) -> Mesh:
+def read_stl(data: bytes, max_faces: int | None = None) -> Mesh:
     """Read STL bytes (binary or ASCII)."""
     size = len(data)
-    if size >= 84:
-        declared = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
-        if 84 + 50 * declared == size:
-            return _read_binary(data, declared, declared, 0)
+    declared = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0]) if size >= 84 else -1
+    if declared >= 0 and 84 + 50 * declared == size:
+        refuse_faces(declared, max_faces, "triangles")
+        return _read_binary(data, declared, declared, 0)
     if _looks_ascii(data):
-        return _read_ascii(data)
+        return _read_ascii(data, max_faces)
+    wide = wide_encoding(data)
+    if wide:
+        raise MeshReadError("MC012", f"text is {wide} encoded; an ASCII STL must be ASCII")
     if size < 84:
         raise MeshReadError(
-            "MC013", f"truncated: {size} bytes, shorter than a binary STL header (84)"
-        )
-    whole = (size - 84) // 50
-    trailing = (size - 84) - 50 * whole
-    if whole == 0:
-        raise MeshReadError(
             "MC013",
-            f"binary STL declares {declared} triangles but holds no complete 50-byte record",
+            f"truncated: {size} bytes, shorter than a binary STL header (84 bytes), "
+            "and not an ASCII STL",
         )
-    if declared > whole:
-        if trailing == 0:  # the count field is wrong, the size says exactly n records
-            return _read_binary(data, declared, whole, 0)
-        raise MeshReadError(
-            "MC013",
-            f"truncated: header declares {declared} triangles, the file holds {whole} "
-            f"complete records and {trailing} stray bytes",
-        )
-    if declared == 0 and trailing == 0:
+    body = size - 84
+    whole, stray = divmod(body, 50)
+    if stray == 0:  # the size says exactly `whole` records: the count field is wrong
+        refuse_faces(whole, max_faces, "triangles")
         return _read_binary(data, declared, whole, 0)
-    return _read_binary(data, declared, declared, size - 84 - 50 * declared)
+    if declared > whole:
+        raise MeshReadError(
+            "MC013",
+            f"truncated: header declares {declared} triangles ({84 + 50 * declared} bytes) "
+            f"but the file has {size} bytes: it ends {stray} bytes into triangle {whole} "
+            f"(0-based) after {whole} complete records",
+        )
+    refuse_faces(declared, max_faces, "triangles")
+    return _read_binary(data, declared, declared, body - 50 * declared)
 
 
 def _looks_ascii(data: bytes) -> bool:
-    head = data[:512].lstrip()
-    if head[:5].lower() != b"solid":
+    head = data[:4096]
+    if head.lstrip()[:5].lower() != b"solid":
         return False
-    return b"\x00" not in data[:4096] and (b"facet" in data[:4096] or b"endsolid" in data)
+    if not _TEXT_BYTES[np.frombuffer(head, dtype=np.uint8)].all():
+        return False
+    lowered = head.lower()
+    return b"facet" in lowered or b"endsolid" in lowered or len(data) < 84
 
 
 def _read_binary(data: bytes, declared: int, count: int, trailing: int) -> Mesh:
@@ -67,11 +76,13 @@ def _read_binary(data: bytes, declared: int, count: int, trailing: int) -> Mesh:
     vertices = records["corners"].reshape(-1, 3).astype(np.float64)
     faces = np.arange(3 * count, dtype=np.int64).reshape(count, 3)
     notes: list[str] = []
-    if declared != count:
+    if declared != count and trailing == 0:
         notes.append(
-            f"header declares {declared} triangles; the file size holds exactly {count}: "
-            f"read {count}"
+            f"header declares {declared} triangles; the file size is exactly 84 + 50 × "
+            f"{count}: read {count}"
         )
+    elif trailing:
+        notes.append(f"{trailing} bytes after the {count} declared triangles were not read")
     source = SourceFacts(
         format="stl",
         encoding="binary",
@@ -91,34 +102,103 @@ def _read_binary(data: bytes, declared: int, count: int, trailing: int) -> Mesh:
     )
 
 
-def _read_ascii(data: bytes) -> Mesh:
+_KEYWORDS = (b"solid", b"endsolid", b"facet", b"normal", b"vertex", b"endloop", b"endfacet")
+
+
+def _read_ascii(data: bytes, max_faces: int | None) -> Mesh:
     text, notes = normalise_text(data, "stl")
-    corner_words = _VERTEX.findall(text)
-    facets = len(re.findall(rb"\bfacet\b", text))
-    loops = len(re.findall(rb"\bouter\s+loop\b", text))
-    if len(corner_words) != 3 * facets or loops != facets:
+    tokens = tokenize(text.lower())
+    words = tokens.words
+    at_line = tokens.where()
+    short = np.array(words, dtype="S9")  # keywords are at most 8 bytes: no false match
+    n = short.size
+    line = tokens.line
+    first_of_line = np.ones(n, dtype=bool)
+    first_of_line[1:] = line[1:] != line[:-1]
+    is_solid, is_end = short == b"solid", short == b"endsolid"
+    name_line = np.zeros(tokens.n_lines + 1, dtype=bool)
+    name_line[line[first_of_line & (is_solid | is_end)]] = True
+    named = name_line[line] & ~first_of_line  # solid names may be any word, even 'vertex'
+    kind = {k: np.flatnonzero((short == k) & ~named) for k in _KEYWORDS}
+    facets, vertex = kind[b"facet"], kind[b"vertex"]
+    nf = int(facets.size)
+    refuse_faces(nf, max_faces, "facets")
+    bounds = np.append(facets, n)
+    if vertex.size and (not nf or vertex[0] < facets[0]):
+        raise MeshReadError("MC001", f"ASCII STL {at_line(int(vertex[0]))}: vertex outside a facet")
+    per_facet = np.diff(np.searchsorted(vertex, bounds))
+    ends = np.diff(np.searchsorted(kind[b"endfacet"], bounds))
+    wrong = np.flatnonzero((per_facet != 3) | (ends != 1))
+    if wrong.size:
+        k = int(wrong[0])
+        where = f"facet {k} ({at_line(int(facets[k]))})"
+        if k == nf - 1 and ends[k] == 0 and per_facet[k] <= 3:
+            raise MeshReadError(
+                "MC013",
+                f"truncated: ASCII STL {where} ends after {int(per_facet[k])} of 3 vertices, "
+                "without 'endfacet'",
+            )
+        if per_facet[k] != 3:
+            raise MeshReadError(
+                "MC001",
+                f"ASCII STL {where} has {int(per_facet[k])} vertices; STL facets are triangles "
+                "(exactly 3)",
+            )
+        raise MeshReadError("MC001", f"ASCII STL {where} has no 'endfacet'")
+    coords = (vertex[:, None] + np.arange(1, 4)).ravel()
+    if coords.size and coords[-1] >= n:
         raise MeshReadError(
-            "MC001",
-            f"ASCII STL: {facets} facets, {loops} outer loops and {len(corner_words)} vertices "
-            "(every facet needs one loop of exactly 3 vertices)",
+            "MC013", f"truncated: the last vertex ({at_line(int(vertex[-1]))}) is cut short"
         )
-    flat = [w for triple in corner_words for w in triple]
-    vertices = to_float(flat, "ASCII STL vertex").reshape(-1, 3)
-    normal_words = _NORMAL.findall(text)
+    vertices = to_float([words[i] for i in coords.tolist()], "ASCII STL vertex", _lines(tokens, coords))
+    vertices = vertices.reshape(-1, 3)
     normals = None
-    if len(normal_words) == facets:
-        normals = to_float([w for t in normal_words for w in t], "ASCII STL normal").reshape(-1, 3)
+    normal = kind[b"normal"]
+    if nf and normal.size == nf and (np.searchsorted(normal, facets) == np.arange(nf)).all():
+        at = (normal[:, None] + np.arange(1, 4)).ravel()
+        if at[-1] < n:
+            values = [words[i] for i in at.tolist()]
+            normals = to_float(values, "ASCII STL facet normal", _lines(tokens, at)).reshape(-1, 3)
     extra = list(notes)
-    if not re.search(rb"\bendsolid\b", text):
-        extra.append("no 'endsolid' line")
-    faces = np.arange(3 * facets, dtype=np.int64).reshape(facets, 3)
+    trailing = 0
+    if not kind[b"endsolid"].size:
+        extra.append(DEVIATION + "the ASCII STL has no 'endsolid' line (the facets are complete)")
+    else:
+        last_end = int(kind[b"endsolid"][-1])
+        after = np.flatnonzero(~named[last_end + 1 :]) + last_end + 1
+        if after.size and not is_solid[after[0]]:
+            trailing = tokens.size - int(tokens.start[after[0]])
+            extra.append(f"{trailing} bytes after 'endsolid' ({at_line(int(after[0]))}) not read")
+    bad_line = _misplaced(short, named, kind, facets)
+    if bad_line is not None:
+        raise MeshReadError(
+            "MC001", f"ASCII STL {at_line(bad_line)}: {shown(words[bad_line])} is not STL syntax"
+        )
+    faces = np.arange(3 * nf, dtype=np.int64).reshape(nf, 3)
     source = SourceFacts(
         format="stl",
         encoding="ascii",
         float_precision="float64",
-        polygons=facets,
-        polygon_sizes={3: facets} if facets else {},
-        found={"faces": facets},
+        polygons=nf,
+        polygon_sizes={3: nf} if nf else {},
+        found={"faces": nf},
+        trailing_bytes=trailing,
         notes=tuple(extra),
     )
     return Mesh(vertices=vertices, faces=faces, source=source, stored_normals=normals)
+
+
+def _lines(tokens, positions: np.ndarray):
+    return lambda k: f"line {int(tokens.line[positions[k]]) + 1}"
+
+
+def _misplaced(short: np.ndarray, named: np.ndarray, kind: dict, facets: np.ndarray) -> int | None:
+    """The first token that is neither a keyword, a number after vertex/normal, nor a name."""
+    allowed = named.copy()
+    for key in (*_KEYWORDS, b"outer", b"loop"):
+        allowed[kind[key] if key in kind else np.flatnonzero(short == key)] = True
+    for key in (b"vertex", b"normal"):
+        at = (kind[key][:, None] + np.arange(1, 4)).ravel()
+        allowed[at[at < short.size]] = True
+    bad = np.flatnonzero(~allowed)
+    return int(bad[0]) if bad.size else None

@@ -1,13 +1,16 @@
 """Whole-buffer helpers for the text formats (OBJ, ASCII PLY, OFF, ASCII STL).
 
-Text is tokenised once with `bytes.split` (C speed) and every token gets its line number from
-one cumulative sum over the byte array, so readers index tokens with numpy instead of looping
-over lines in Python.
+Text is tokenised once with `bytes.split` (C speed) and every token gets its line number and
+byte offset from one pass over the byte array, so readers index tokens with numpy instead of
+looping over lines in Python. The helpers also hold the rules every text reader shares: which
+encodings and line endings are accepted (and said), how a bad number is reported (with its
+line), and how a token taken from a hostile file is shown in a message (escaped, capped).
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,32 +20,102 @@ from meshcheck.errors import MeshReadError
 _WHITESPACE = np.zeros(256, dtype=bool)
 _WHITESPACE[[9, 10, 11, 12, 13, 32]] = True  # exactly the set bytes.split() splits on
 _CONTINUATION = re.compile(rb"\\[ \t]*\n")
+_INTEGER = re.compile(rb"^[+-]?[0-9]+$")
+_BOMS = (
+    (b"\xff\xfe\x00\x00", "UTF-32 LE"),
+    (b"\x00\x00\xfe\xff", "UTF-32 BE"),
+    (b"\xff\xfe", "UTF-16 LE"),
+    (b"\xfe\xff", "UTF-16 BE"),
+)
+#: NUL-byte pattern by position mod 4 of ASCII text in a wide encoding (True = always NUL)
+_WIDE = (
+    ((False, True, True, True), "UTF-32 LE"),
+    ((True, True, True, False), "UTF-32 BE"),
+    ((False, True, False, True), "UTF-16 LE"),
+    ((True, False, True, False), "UTF-16 BE"),
+)
+
+Where = Callable[[int], str]
 
 
-def normalise_text(data: bytes, fmt: str) -> tuple[bytes, tuple[str, ...]]:
-    """Return text with LF line ends, no BOM, continuations joined; plus notes on what was seen.
+def shown(token: bytes, limit: int = 40) -> str:
+    """A token from the file as it may appear in a message: escaped and capped."""
+    text = token[:limit].decode("utf-8", "backslashreplace")
+    return repr(text + ("…" if len(token) > limit else ""))
+
+
+def wide_encoding(data: bytes) -> str | None:
+    """'UTF-16 LE' etc. when `data` is text in a 2- or 4-byte encoding, else None.
+
+    A byte order mark decides; without one, ASCII text in UTF-16/32 shows NUL bytes at fixed
+    positions mod 4, which a few NULs in a comment of an 8-bit file never do.
+    """
+    for bom, name in _BOMS:
+        if data.startswith(bom):
+            return name
+    sample = np.frombuffer(data[: 4096 - len(data[:4096]) % 4], dtype=np.uint8)
+    if sample.size < 8:
+        return None
+    nul = (sample.reshape(-1, 4) == 0).mean(axis=0)
+    for pattern, name in _WIDE:
+        if all((share > 0.75) if zero else (share < 0.25) for share, zero in zip(nul, pattern)):
+            return name
+    return None
+
+
+def normalise_text(
+    data: bytes, fmt: str, *, comment: bytes | None = None, continuations: bool = False
+) -> tuple[bytes, tuple[str, ...]]:
+    """Return text with LF line ends and no BOM; plus notes on what was seen.
 
     UTF-16/32 files are refused with MC012 (no mesh format is defined in them); CR-only and
-    mixed line endings are accepted.
+    mixed line endings are accepted. `comment` blanks comments (before continuations are
+    looked for, so a comment ending in a backslash does not swallow the next line).
+    `continuations` joins backslash-continued lines (OBJ); line numbers survive, because a
+    joined line is followed by as many empty lines as it swallowed.
     """
     notes: list[str] = []
-    if data.startswith((b"\xff\xfe", b"\xfe\xff")) or (
-        len(data) >= 4 and data[1:4:2] == b"\x00\x00" and data[0:1] != b"\x00"
-    ):
-        raise MeshReadError("MC012", f"text is UTF-16 encoded; {fmt.upper()} must be ASCII/UTF-8")
+    wide = wide_encoding(data)
+    if wide:
+        raise MeshReadError(
+            "MC012",
+            f"text is {wide} encoded; {fmt.upper()} must be ASCII/UTF-8 (re-save it as UTF-8)",
+        )
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
         notes.append("UTF-8 byte order mark skipped")
     if b"\r" in data:
-        crlf = b"\r\n" in data
+        crlf = data.count(b"\r\n")
+        lone = data.count(b"\r") - crlf
         data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
-        notes.append("CRLF line endings" if crlf else "CR line endings")
-    if b"\\" in data:
-        joined = _CONTINUATION.sub(b" ", data)
-        if joined != data:
-            notes.append("backslash line continuations joined")
-            data = joined
+        if crlf and (lone or data.count(b"\n") > crlf + 1):
+            notes.append("mixed line endings")
+        else:
+            notes.append("CRLF line endings" if crlf else "CR line endings")
+    if comment is not None:
+        data = strip_comments(data, comment)
+    if continuations and b"\\" in data and _CONTINUATION.search(data):
+        data = join_continuations(data)
+        notes.append("backslash line continuations joined")
     return data, tuple(notes)
+
+
+def join_continuations(data: bytes) -> bytes:
+    """Join lines ending in a backslash to the next, in linear time, keeping line numbers."""
+    pieces = _CONTINUATION.split(data)
+    out = [pieces[0]]
+    owed = 0
+    for piece in pieces[1:]:  # one iteration per continuation, not per line
+        owed += 1
+        newline = piece.find(b"\n")
+        if newline < 0:
+            out.append(b" " + piece)
+        else:
+            out.append(b" " + piece[:newline] + b"\n" * owed + piece[newline:])
+            owed = 0
+    if owed:
+        out.append(b"\n" * owed)
+    return b"".join(out)
 
 
 def strip_comments(data: bytes, marker: bytes = b"#") -> bytes:
@@ -54,54 +127,75 @@ def strip_comments(data: bytes, marker: bytes = b"#") -> bytes:
 
 @dataclass(frozen=True)
 class Tokens:
-    """All whitespace-separated tokens of a text and the 0-based line each one is on."""
+    """All whitespace-separated tokens of a text, the 0-based line and byte offset of each."""
 
     words: list[bytes]
     line: np.ndarray  # int64, same length as words
+    start: np.ndarray  # int64 byte offset of each token in the text
     n_lines: int
+    size: int  # length of the text in bytes
+
+    def where(self, offset: int = 0) -> Where:
+        """A message helper: token k (counted from `offset`) -> 'line N'."""
+        return lambda k: f"line {int(self.line[offset + k]) + 1}"
 
 
 def tokenize(data: bytes) -> Tokens:
     """Split `data` into tokens with their line numbers, vectorised over the whole buffer."""
     words = data.split()
     if not data:
-        return Tokens(words, np.zeros(0, dtype=np.int64), 0)
+        empty = np.zeros(0, dtype=np.int64)
+        return Tokens(words, empty, empty, 0, 0)
     raw = np.frombuffer(data, dtype=np.uint8)
     space = _WHITESPACE[raw]
-    starts = np.flatnonzero(~space & np.concatenate(([True], space[:-1])))
-    line_before = np.cumsum(raw == 10, dtype=np.int64)
-    lines = line_before[starts]
-    return Tokens(words, lines, int(line_before[-1]) + 1)
+    begins = ~space
+    begins[1:] &= space[:-1]
+    starts = np.flatnonzero(begins)
+    newlines = np.flatnonzero(raw == 10)
+    lines = np.searchsorted(newlines, starts)  # newlines before each token
+    return Tokens(words, lines.astype(np.int64), starts.astype(np.int64), newlines.size + 1, raw.size)
 
 
-def to_float(words: list[bytes], what: str) -> np.ndarray:
-    """Parse number tokens as float64; a bad token is MC001 naming its text."""
+def to_float(words: list[bytes], what: str, where: Where | None = None) -> np.ndarray:
+    """Parse number tokens as float64; a bad token is MC001 naming its text and line."""
     try:
         return np.array(words, dtype=np.float64)
-    except ValueError:
-        bad = _first_bad(words, float)
-        raise MeshReadError("MC001", f"{what}: not a number: {bad!r}") from None
+    except (ValueError, TypeError):
+        k, bad = _first_bad(words, float)
+        place = f" on {where(k)}" if where else ""
+        raise MeshReadError("MC001", f"{what}{place}: not a number: {shown(bad)}") from None
 
 
-def to_int(words: list[bytes], what: str) -> np.ndarray:
-    """Parse integer tokens as int64; a non-integer or a huge integer is MC001."""
+def to_int(
+    words: list[bytes], what: str, where: Where | None = None, huge_code: str = "MC003"
+) -> np.ndarray:
+    """Parse integer tokens as int64.
+
+    A token that is not an integer is MC001; an integer beyond 64 bits is `huge_code`
+    (MC003 for vertex indices: it is out of range of any mesh). Both name the token and line.
+    """
     try:
         return np.array(words, dtype=np.int64)
-    except (ValueError, OverflowError):
-        bad = _first_bad(words, int)
-        raise MeshReadError("MC001", f"{what}: not an integer index: {bad!r}") from None
+    except (ValueError, OverflowError, TypeError):
+        k, bad = _first_bad(words, int)
+        place = f" on {where(k)}" if where else ""
+        if _INTEGER.match(bad):
+            raise MeshReadError(
+                huge_code, f"{what}{place}: {bad[:80].decode()} is out of range (beyond 64 bits)"
+            ) from None
+        raise MeshReadError("MC001", f"{what}{place}: not an integer: {shown(bad)}") from None
 
 
-def _first_bad(words: list[bytes], kind: type) -> str:
+def _first_bad(words: list[bytes], kind: type) -> tuple[int, bytes]:
     """Find the first token that does not parse (only called on the error path)."""
-    for word in words:
+    for k, word in enumerate(words):
         try:
             value = kind(word)
             if kind is int and not -(2**63) <= value < 2**63:
                 raise OverflowError
         except (ValueError, OverflowError):
-            return word[:40].decode("utf-8", "replace")
-    return "?"
+            return k, word
+    return 0, b"?"
 
 
 def fan_triangulate(sizes: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -122,6 +216,17 @@ def fan_triangulate(sizes: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np
     base = starts[poly]
     faces = np.stack([flat[base], flat[base + k + 1], flat[base + k + 2]], axis=1)
     return faces, poly
+
+
+def first_out_of_range(flat: np.ndarray, n_vertices: int, sizes: np.ndarray) -> tuple[int, int]:
+    """(polygon record, flat position) of the first index outside 0..n_vertices-1, or (-1, -1)."""
+    if not flat.size:
+        return -1, -1
+    bad = (flat < 0) | (flat >= n_vertices)
+    if not bad.any():
+        return -1, -1
+    k = int(np.argmax(bad))
+    return int(np.searchsorted(np.cumsum(sizes), k, side="right")), k
 
 
 def polygon_size_counts(sizes: np.ndarray) -> dict[int, int]:

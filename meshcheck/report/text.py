@@ -88,8 +88,28 @@ def render(
             )
         if not quiet:
             lines.append("  " + _paint(_stats_line(report.stats), "bright_black", color))
+    if len(reports) > 1:
+        lines.extend(_summary_table(reports, summary))
     lines.append(_summary_line(summary, options))
     return "\n".join(lines) + "\n"
+
+
+def _summary_table(reports: Sequence[Any], summary: dict[str, Any]) -> list[str]:
+    """Files per code (and the slowest files when timings were measured)."""
+    from meshcheck.checks import BY_CODE
+
+    rows = ["", "files by check:"]
+    for code, files in summary["files_by_code"].items():
+        name = BY_CODE[code].name if code in BY_CODE else ""
+        rows.append(f"  {code} {name:<24} {files:>6}")
+    if len(rows) == 2:
+        rows.append("  (none)")
+    timed = [r for r in reports if r.timings]
+    if timed:
+        rows.append("slowest files:")
+        for r in sorted(timed, key=lambda r: -sum(r.timings.values()))[:5]:
+            rows.append(f"  {sum(r.timings.values()):8.3f} s  {printable(r.path)}")
+    return rows
 
 
 def _summary_line(summary: dict[str, Any], options: Any) -> str:
