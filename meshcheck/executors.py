@@ -27,7 +27,7 @@ def run_dask(
 ) -> list[Any]:
     """Analyse `paths` on a Dask distributed cluster; a lost or failed task is an error record."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise ExecutorError(
             "the dask executor needs the 'dask' extra: pip install 'meshcheck-cli[dask]'"
@@ -40,12 +40,11 @@ def run_dask(
         raise ExecutorError(f"cannot reach the Dask scheduler {scheduler}: {error}") from None
     results: list[Any] = [None] * len(paths)
     try:
-        futures = {
-            client.submit(check_path, path, options_for(path), cache_dir, pure=False): index
-            for index, path in enumerate(paths)
-        }
-        for future in as_completed(list(futures), timeout=None):
-            index = futures[future]
+        futures = [
+            client.submit(check_path, path, options_for(path), cache_dir, pure=False)
+            for path in paths
+        ]
+        for index, future in enumerate(futures):
             try:
                 report = future.result(timeout=timeout)
             except Exception as error:  # a worker lost the task (KilledWorker) or it failed

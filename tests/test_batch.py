@@ -102,7 +102,7 @@ def test_include_and_exclude(tmp_path) -> None:
 def test_config_file(tmp_cwd) -> None:
     folder = sample_folder(tmp_cwd)
     (tmp_cwd / "meshcheck.toml").write_text(
-        'ignore = ["MC2"]\n'
+        'ignore = ["MC201", "MC204"]\n'
         '[per-file-ignores]\n"meshes/fin.obj" = ["MC102"]\n'
         '[expect]\n"meshes/open_box.obj" = {allow-open = true}\n'
         '"meshes/torus.obj" = {genus = 0}\n'
