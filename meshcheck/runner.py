@@ -247,15 +247,20 @@ def _duplicate_faces(tri: Any, n_vertices: int) -> Any:
     """Analysed-face ids whose sorted vertex triple already occurred earlier."""
     import numpy as np
 
+    from meshcheck.weld import row_groups
+
     if tri.shape[0] < 2:
         return np.zeros(0, dtype=np.int64)
-    s = np.sort(tri, axis=1)
-    keys = np.ascontiguousarray(s).view(np.dtype((np.void, 24))).ravel()
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
-    repeat = np.zeros(order.size, dtype=bool)
-    repeat[1:] = sorted_keys[1:] == sorted_keys[:-1]
-    return np.sort(order[repeat])
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    lo = np.minimum(np.minimum(a, b), c)
+    hi = np.maximum(np.maximum(a, b), c)
+    vertex_set = np.stack([lo, a + b + c - lo - hi, hi], axis=1)
+    group = row_groups(vertex_set)  # numbered by first use: a repeat has a group seen before
+    first_seen = np.maximum.accumulate(group)
+    repeat = np.ones(group.size, dtype=bool)
+    repeat[0] = False
+    repeat[1:] = group[1:] <= first_seen[:-1]
+    return np.flatnonzero(repeat)
 
 
 def _source_dict(mesh: Any) -> dict[str, Any]:

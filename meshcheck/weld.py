@@ -39,14 +39,22 @@ def weld(vertices: np.ndarray, mode: str = "exact", tolerance: float = 0.0) -> W
 
 
 def exact_groups(vertices: np.ndarray) -> np.ndarray:
-    """Group ids for bit-identical coordinates, numbered in order of first appearance.
+    """Group ids for equal coordinates (-0.0 == 0.0; NaN/inf rows never group), by first use."""
+    finite = np.isfinite(vertices).all(axis=1)
+    return row_groups(vertices + 0.0, singles=None if finite.all() else ~finite)
+
+
+def row_groups(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarray:
+    """Group ids for bit-identical rows of 3 eight-byte values, numbered by first appearance.
 
     One sort of 64-bit keys: a hash of the three coordinates' bit patterns in the high bits and
     the vertex index in the low bits, so equal positions end up adjacent and in file order.
     Equal hashes of different positions (rare) are resolved by a full sort of just those runs.
     """
-    count = vertices.shape[0]
-    bits = np.ascontiguousarray(vertices + 0.0).view(np.uint64).reshape(count, 3)  # -0.0 -> 0.0
+    count = rows.shape[0]
+    if count == 0:
+        return np.zeros(0, dtype=np.int64)
+    bits = np.ascontiguousarray(rows).view(np.uint64).reshape(count, 3)
     index_bits = max(1, (count - 1).bit_length())
     mask = np.uint64((1 << index_bits) - 1)
     with np.errstate(over="ignore"):
@@ -65,9 +73,8 @@ def exact_groups(vertices: np.ndarray) -> np.ndarray:
             axis=1
         )
     new_group = np.concatenate(([True], ~same_point))
-    finite = np.isfinite(vertices).all(axis=1)
-    if not finite.all():
-        new_group |= ~finite[order]  # NaN/inf rows stay single
+    if singles is not None:
+        new_group |= singles[order]  # rows that must never group (NaN/inf coordinates)
     starts = np.flatnonzero(new_group)
     rank = np.empty(starts.size, dtype=np.int64)
     rank[np.argsort(order[starts], kind="stable")] = np.arange(starts.size, dtype=np.int64)

@@ -107,8 +107,13 @@ def load(path: str, max_file_size: int = 4 << 30, max_faces: int | None = None) 
     `max_faces` lets a reader refuse (MC008) a header or record count above it before it
     allocates anything for the faces.
     """
+    reader_for(path)  # refuse an unknown extension before reading
+    return load_bytes(path, read_bytes(path, max_file_size), max_faces)
+
+
+def load_bytes(path: str, data: bytes, max_faces: int | None = None) -> Mesh:
+    """Parse bytes already read from `path` (the extension picks the reader)."""
     reader = reader_for(path)
-    data = read_bytes(path, max_file_size)
     if not data:
         raise MeshReadError("MC002", "the file is empty (0 bytes)")
     return reader(data, max_faces=max_faces)

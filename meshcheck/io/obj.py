@@ -18,6 +18,7 @@ from meshcheck.errors import MeshReadError
 from meshcheck.io import DEVIATION, refuse_faces
 from meshcheck.io.text import (
     fan_triangulate,
+    fast_table,
     first_out_of_range,
     normalise_text,
     polygon_size_counts,
@@ -123,7 +124,11 @@ def _select_lines(text: bytes, lengths: np.ndarray, chosen: np.ndarray) -> bytes
 def _read_vertices(text: bytes, lengths: np.ndarray, vertex_lines: np.ndarray) -> np.ndarray:
     if vertex_lines.size == 0:
         return np.zeros((0, 3), dtype=np.float64)
-    tokens = tokenize(_select_lines(text, lengths, vertex_lines))
+    chunk = _select_lines(text, lengths, vertex_lines)
+    table = fast_table(chunk, np.float64, vertex_lines.size, usecols=(1, 2, 3))
+    if table is not None:
+        return table
+    tokens = tokenize(chunk)
     per_line = np.bincount(tokens.line, minlength=vertex_lines.size)[: vertex_lines.size]
     if per_line.min() < 4:
         k = int(np.argmax(per_line < 4))
@@ -153,7 +158,11 @@ def _read_faces(
         raise MeshReadError(
             "MC001", f"face on line {int(face_lines[k]) + 1}: an index group without a vertex"
         )
-    tokens = tokenize(_SLASH_PARTS.sub(b"", chunk))
+    chunk = _SLASH_PARTS.sub(b"", chunk) if b"/" in chunk else chunk
+    table = fast_table(_drop_keywords(chunk), np.int64, face_lines.size)
+    if table is not None:  # every face has the same number of indices
+        return np.full(face_lines.size, table.shape[1], dtype=np.int64), table.reshape(-1)
+    tokens = tokenize(chunk)
     per_line = np.bincount(tokens.line, minlength=face_lines.size)[: face_lines.size]
     is_keyword = np.zeros(len(tokens.words), dtype=bool)
     line_first = np.concatenate(([0], np.cumsum(per_line)[:-1]))
@@ -163,3 +172,12 @@ def _read_faces(
     where = lambda k: f"line {int(face_lines[tokens.line[index_at[k]]]) + 1}"  # noqa: E731
     flat = to_int([words[i] for i in index_at.tolist()], "OBJ face", where)
     return per_line - 1, flat
+
+
+def _drop_keywords(chunk: bytes) -> bytes:
+    """The face lines without their one-letter `f` keyword (every line starts with it)."""
+    raw = np.frombuffer(chunk, dtype=np.uint8)
+    keep = np.ones(raw.size, dtype=bool)
+    keep[0] = False
+    keep[np.flatnonzero(raw[:-1] == 10) + 1] = False
+    return raw[keep].tobytes()

@@ -201,8 +201,7 @@ def _walk(tokens: Tokens, start: int, nf: int) -> tuple[np.ndarray, np.ndarray, 
         if pos + 1 + n > total:
             raise MeshReadError(
                 "MC013",
-                f"truncated: OFF {at} declares {n} indices, the file ends after "
-                f"{total - pos - 1}",
+                f"truncated: OFF {at} declares {n} indices, the file ends after {total - pos - 1}",
             )
         sizes[record] = n
         record_start[record] = pos

@@ -72,7 +72,8 @@ def read_ply(data: bytes, max_faces: int | None = None) -> Mesh:
     if order:
         arrays, trailing = _read_binary(body, elements, order)
     else:
-        arrays, trailing = _read_ascii(bytes(body), elements)
+        header_lines = data.count(b"\n", 0, body_offset) or data.count(b"\r", 0, body_offset)
+        arrays, trailing = _read_ascii(bytes(body), elements, header_lines)
     vertex_el = _find(elements, "vertex")
     vertices = arrays.get("vertex", np.zeros((0, 3)))
     sizes, flat = arrays.get("face", (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)))
@@ -119,10 +120,10 @@ def _header_end(data: bytes) -> tuple[bytes, int | None]:
         raise MeshReadError(
             "MC001", f"not a PLY file: it starts with {shown(data[:12])}, not 'ply'"
         )
-    rest = data[3:5]
-    eol = b"\r\n" if rest == b"\r\n" else rest[:1]
-    if eol not in (b"\n", b"\r", b"\r\n"):
+    first = re.match(rb"ply[ \t]*(\r\n|\n|\r)", data)
+    if first is None:
         raise MeshReadError("MC001", f"not a PLY file: the first line is {shown(data[:20])}")
+    eol = first.group(1)
     end = re.search(re.escape(eol) + rb"end_header[ \t]*" + re.escape(eol), data)
     if end is None:
         tail = re.search(re.escape(eol) + rb"end_header[ \t]*$", data)  # header-only file
@@ -244,9 +245,7 @@ def _scalar_dtype(element: _Element, order: str) -> np.dtype:
     return np.dtype([(p.name, order + p.type) for p in element.properties])
 
 
-def _read_binary(
-    body: memoryview, elements: tuple[_Element, ...], order: str
-) -> tuple[dict, int]:
+def _read_binary(body: memoryview, elements: tuple[_Element, ...], order: str) -> tuple[dict, int]:
     """Every element in order: the geometry is kept, the rest only measured."""
     out: dict = {}
     offset = 0
@@ -356,6 +355,8 @@ def _peek_counts(body: memoryview, offset: int, element: _Element, order: str) -
 
 def _uniform_dtype(props: tuple[_Property, ...], counts: dict, order: str) -> np.dtype | None:
     fields = []
+    if any(n > 2**31 - 1 for n in counts.values()):
+        return None  # beyond a numpy sub-array shape: walk instead
     for i, p in enumerate(props):
         if p.count_type:
             fields.append((f"n_{i}", order + p.count_type))
@@ -427,12 +428,13 @@ def _walk_lists(
     return counts, flat, position
 
 
-def _read_ascii(body: bytes, elements: tuple[_Element, ...]) -> tuple[dict, int]:
+def _read_ascii(body: bytes, elements: tuple[_Element, ...], header_lines: int) -> tuple[dict, int]:
     """One record per non-empty line; every element's lines are counted, the geometry parsed."""
     text, _ = normalise_text(body, "ply")
     tokens = tokenize(text)
     per_line = np.bincount(tokens.line, minlength=tokens.n_lines)
     record_lines = np.flatnonzero(per_line)
+    file_lines = record_lines + header_lines  # 0-based line numbers in the whole file
     record_first = np.concatenate(([0], np.cumsum(per_line[record_lines])[:-1]))
     record_len = per_line[record_lines]
     words = tokens.words
@@ -449,7 +451,7 @@ def _read_ascii(body: bytes, elements: tuple[_Element, ...]) -> tuple[dict, int]
             )
         first = record_first[cursor : cursor + element.count]
         length = record_len[cursor : cursor + element.count]
-        lines = record_lines[cursor : cursor + element.count]
+        lines = file_lines[cursor : cursor + element.count]
         cursor += element.count
         if element.name == "vertex":
             out["vertex"] = _ascii_vertices(words, first, length, lines, element)
@@ -471,24 +473,23 @@ def _ascii_vertices(
         k = int(np.argmax(length != len(names)))
         raise MeshReadError(
             "MC001",
-            f"vertex {k} (body line {int(lines[k]) + 1}): {int(length[k])} values, the header "
+            f"PLY vertex {k} (line {int(lines[k]) + 1}): {int(length[k])} values, the header "
             f"declares {len(names)}",
         )
     columns = [names.index(axis) for axis in "xyz"]
     take = (first[:, None] + np.array(columns)).ravel()
-    where = lambda k: f"vertex {k // 3} (body line {int(lines[k // 3]) + 1})"  # noqa: E731
-    return to_float([words[i] for i in take.tolist()], "PLY", where).reshape(-1, 3)
+    where = lambda k: f"vertex {k // 3} (line {int(lines[k // 3]) + 1})"  # noqa: E731
+    return to_float([words[i] for i in take.tolist()], "PLY value", where).reshape(-1, 3)
 
 
 def _ascii_faces(
     words: list, first: np.ndarray, length: np.ndarray, lines: np.ndarray, element: _Element
 ) -> tuple[np.ndarray, np.ndarray]:
     """Walk the properties in order with one cursor per record (vectorised over records)."""
-    n = first.size
     cursor = first.copy()
     sizes = flat = None
     end = first + length
-    at_record = lambda k: f"face {k} (body line {int(lines[k]) + 1})"  # noqa: E731
+    at_record = lambda k: f"face {k} (line {int(lines[k]) + 1})"  # noqa: E731
     for prop in element.properties:
         if prop.count_type is None:
             cursor = cursor + 1
@@ -502,14 +503,18 @@ def _ascii_faces(
                 "MC001", f"PLY {at_record(k)}: list length {int(counts[k])} does not match its line"
             )
         if prop.name in _INDEX_NAMES:
-            total = int(counts.sum())
-            record_of = np.repeat(np.arange(n), counts)
-            within = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
-            at = cursor[record_of] + 1 + within
-            where = lambda k: at_record(int(record_of[k]))  # noqa: E731
-            flat = to_int([words[i] for i in at.tolist()], "PLY index in", where)
+            flat = _ascii_indices(words, cursor, counts, at_record)
             sizes = counts
         cursor = cursor + 1 + counts
     if sizes is None or flat is None:  # excluded by _check_elements; kept for type narrowing
         raise MeshReadError("MC001", "PLY face element has no vertex_indices list")
     return sizes, flat
+
+
+def _ascii_indices(words: list, cursor: np.ndarray, counts: np.ndarray, at_record) -> np.ndarray:
+    total = int(counts.sum())
+    record_of = np.repeat(np.arange(counts.size), counts)
+    within = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+    at = cursor[record_of] + 1 + within
+    where = lambda k: at_record(int(record_of[k]))  # noqa: E731
+    return to_int([words[i] for i in at.tolist()], "PLY vertex index", where)

@@ -47,6 +47,12 @@ def read_stl(data: bytes, max_faces: int | None = None) -> Mesh:
         )
     body = size - 84
     whole, stray = divmod(body, 50)
+    if declared > 0 and whole == 0:
+        raise MeshReadError(
+            "MC013",
+            f"truncated: header declares {declared} triangles but the file ends "
+            f"{'right after the header' if not stray else f'{stray} bytes into triangle 0'}",
+        )
     if stray == 0:  # the size says exactly `whole` records: the count field is wrong
         refuse_faces(whole, max_faces, "triangles")
         return _read_binary(data, declared, whole, 0)
@@ -150,7 +156,9 @@ def _read_ascii(data: bytes, max_faces: int | None) -> Mesh:
         raise MeshReadError(
             "MC013", f"truncated: the last vertex ({at_line(int(vertex[-1]))}) is cut short"
         )
-    vertices = to_float([words[i] for i in coords.tolist()], "ASCII STL vertex", _lines(tokens, coords))
+    vertices = to_float(
+        [words[i] for i in coords.tolist()], "ASCII STL vertex", _lines(tokens, coords)
+    )
     vertices = vertices.reshape(-1, 3)
     normals = None
     normal = kind[b"normal"]

@@ -9,7 +9,9 @@ line), and how a token taken from a hostile file is shown in a message (escaped,
 
 from __future__ import annotations
 
+import io
 import re
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -53,12 +55,16 @@ def wide_encoding(data: bytes) -> str | None:
     for bom, name in _BOMS:
         if data.startswith(bom):
             return name
-    sample = np.frombuffer(data[: 4096 - len(data[:4096]) % 4], dtype=np.uint8)
+    head = data[:4096]
+    sample = np.frombuffer(head[: len(head) - len(head) % 4], dtype=np.uint8)
     if sample.size < 8:
         return None
     nul = (sample.reshape(-1, 4) == 0).mean(axis=0)
     for pattern, name in _WIDE:
-        if all((share > 0.75) if zero else (share < 0.25) for share, zero in zip(nul, pattern)):
+        if all(
+            (share > 0.75) if zero else (share < 0.25)
+            for share, zero in zip(nul, pattern, strict=True)
+        ):
             return name
     return None
 
@@ -153,7 +159,9 @@ def tokenize(data: bytes) -> Tokens:
     starts = np.flatnonzero(begins)
     newlines = np.flatnonzero(raw == 10)
     lines = np.searchsorted(newlines, starts)  # newlines before each token
-    return Tokens(words, lines.astype(np.int64), starts.astype(np.int64), newlines.size + 1, raw.size)
+    return Tokens(
+        words, lines.astype(np.int64), starts.astype(np.int64), newlines.size + 1, raw.size
+    )
 
 
 def to_float(words: list[bytes], what: str, where: Where | None = None) -> np.ndarray:
@@ -196,6 +204,29 @@ def _first_bad(words: list[bytes], kind: type) -> tuple[int, bytes]:
         except (ValueError, OverflowError):
             return k, word
     return 0, b"?"
+
+
+def fast_table(
+    text: bytes, dtype: type, rows: int, usecols: tuple[int, ...] | None = None
+) -> np.ndarray | None:
+    """`text` parsed in C as a whitespace table of `rows` rows (np.loadtxt), or None.
+
+    The fast path for the common case (every record one line with the same number of
+    numbers): no Python object per token. None means "not such a table" — the caller then
+    takes its token path, which accepts the same numbers and reports exactly what is wrong
+    and where.
+    """
+    if rows == 0:
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "input contained no data" and the like
+            table = np.loadtxt(
+                io.BytesIO(text), dtype=dtype, comments=None, ndmin=2, usecols=usecols
+            )
+    except (ValueError, OverflowError, IndexError, TypeError):
+        return None
+    return table if table.shape[0] == rows else None
 
 
 def fan_triangulate(sizes: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
