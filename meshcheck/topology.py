@@ -249,7 +249,7 @@ def _fans_and_loops(
     """
 
     def next_corner(h: np.ndarray) -> np.ndarray:
-        return h - h % 3 + (h % 3 + 1) % 3
+        return h + np.where(h % 3 == 2, -2, 1)
 
     manifold = starts[edge_count == 2]
     h1, h2 = order[manifold], order[manifold + 1]

@@ -40,8 +40,9 @@ def weld(vertices: np.ndarray, mode: str = "exact", tolerance: float = 0.0) -> W
 
 def exact_groups(vertices: np.ndarray) -> np.ndarray:
     """Group ids for equal coordinates (-0.0 == 0.0; NaN/inf rows never group), by first use."""
-    finite = np.isfinite(vertices).all(axis=1)
-    return row_groups(vertices + 0.0, singles=None if finite.all() else ~finite)
+    if np.isfinite(vertices).all():
+        return row_groups(vertices + 0.0)
+    return row_groups(vertices + 0.0, singles=~np.isfinite(vertices).all(axis=1))
 
 
 def row_groups(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarray:
@@ -64,13 +65,13 @@ def row_groups(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarra
     run_key = packed >> np.uint64(index_bits)
     ordered_bits = np.take(bits, order, axis=0)
     same_key = run_key[1:] == run_key[:-1]
-    same_point = same_key & (ordered_bits[1:] == ordered_bits[:-1]).all(axis=1)
+    same_point = same_key & _rows_equal(ordered_bits[1:], ordered_bits[:-1])
     if (same_key & ~same_point).any():
         order, ordered_bits = _resolve_collisions(
             order, ordered_bits, run_key, same_key, same_point
         )
-        same_point = (run_key[1:] == run_key[:-1]) & (ordered_bits[1:] == ordered_bits[:-1]).all(
-            axis=1
+        same_point = (run_key[1:] == run_key[:-1]) & _rows_equal(
+            ordered_bits[1:], ordered_bits[:-1]
         )
     new_group = np.concatenate(([True], ~same_point))
     if singles is not None:
@@ -91,6 +92,11 @@ def _fmix(z: np.ndarray) -> np.ndarray:
     z = (z ^ (z >> np.uint64(30))) * _M1
     z = (z ^ (z >> np.uint64(27))) * _M2
     return z ^ (z >> np.uint64(31))
+
+
+def _rows_equal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise equality of (N,3) arrays, column by column (much faster than all(axis=1))."""
+    return (a[:, 0] == b[:, 0]) & (a[:, 1] == b[:, 1]) & (a[:, 2] == b[:, 2])
 
 
 def _resolve_collisions(order, ordered_bits, run_key, same_key, same_point):

@@ -31,7 +31,6 @@ from meshcheck.mesh import Mesh, SourceFacts
 
 _LEADING_SPACE = re.compile(rb"(?m)^[ \t\v\f]+")
 _SLASH_PARTS = re.compile(rb"/[^\s]*")
-_BARE_SLASH = re.compile(rb"(?:^|[ \t])/")
 _LIBRARY = re.compile(rb"(?m)^[ \t]*(?:mtllib|maplib)[ \t]+([^\n]*)")
 _SEPARATOR = np.zeros(256, dtype=bool)
 _SEPARATOR[[9, 10, 32]] = True  # what may follow a one-letter keyword (newline: no argument)
@@ -45,10 +44,12 @@ _STATEMENT_START[list(b"vflpgosmucdbtehr")] = True
 def read_obj(data: bytes, max_faces: int | None = None) -> Mesh:
     """Read OBJ bytes into a Mesh (vertices, fan-triangulated faces, source facts)."""
     text, notes = normalise_text(data, "obj", comment=b"#", continuations=True)
-    references = tuple(
-        m.strip().decode("utf-8", "backslashreplace")[:200] for m in _LIBRARY.findall(text)
-    )
-    text = _LEADING_SPACE.sub(b"", text)
+    references = ()
+    if b"mtllib" in text or b"maplib" in text:
+        found = _LIBRARY.findall(text)
+        references = tuple(m.strip().decode("utf-8", "backslashreplace")[:200] for m in found)
+    if _indented(text):
+        text = _LEADING_SPACE.sub(b"", text)
     raw = np.frombuffer(text, dtype=np.uint8)
     newline = np.flatnonzero(raw == 10)
     starts = np.concatenate(([0], newline + 1))
@@ -113,6 +114,13 @@ def read_obj(data: bytes, max_faces: int | None = None) -> Mesh:
     return Mesh(vertices=vertices, faces=faces, source=source, face_source=face_source)
 
 
+def _indented(text: bytes) -> bool:
+    """Whether any line starts with blanks (cheap substring tests, no regex pass)."""
+    return text[:1] in (b" ", b"\t", b"\v", b"\f") or any(
+        b"\n" + blank in text for blank in (b" ", b"\t", b"\v", b"\f")
+    )
+
+
 def _select_lines(text: bytes, lengths: np.ndarray, chosen: np.ndarray) -> bytes:
     """The bytes of the chosen lines (each keeps its newline), cut out with one byte mask."""
     keep = np.zeros(lengths.size, dtype=bool)
@@ -152,9 +160,9 @@ def _read_faces(
         empty = np.zeros(0, dtype=np.int64)
         return empty, empty
     chunk = _select_lines(text, lengths, face_lines)
-    bare = _BARE_SLASH.search(chunk)
+    bare = [at for at in (chunk.find(b" /"), chunk.find(b"\t/")) if at >= 0]  # lines start "f"
     if bare:
-        k = chunk.count(b"\n", 0, bare.start())
+        k = chunk.count(b"\n", 0, min(bare))
         raise MeshReadError(
             "MC001", f"face on line {int(face_lines[k]) + 1}: an index group without a vertex"
         )
