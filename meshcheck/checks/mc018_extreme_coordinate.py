@@ -1,0 +1,69 @@
+"""Finite coordinates outside the range where float geometry is exact: huge or subnormal.
+
+What it detects:
+    Vertices with a coordinate of magnitude 1e100 or more (products of three such numbers,
+    as in a volume, overflow float64 at 1.8e308; squares overflow from 1.3e154), and vertices
+    with a subnormal coordinate: non-zero but below the smallest normal number of the
+    precision the file stores (1.18e-38 for float32, 2.2e-308 for float64). NaN and ±inf are
+    MC004. Area and volume that overflow are reported as null, never as inf.
+
+Why it matters:
+    No real part is 1e100 millimetres across or 1e-40 thin: such numbers are almost always
+    binary data read at the wrong offset or with the wrong type, or a unit error by many
+    orders of magnitude. Downstream tools that compute in float32 (most slicers and GPUs)
+    overflow already near 1.8e19 (squared) and flush subnormals to zero, which welds or
+    collapses vertices silently.
+
+Example:
+    `fixtures/hostile/obj_huge_coordinates.obj`, `fixtures/hostile/stl_float32_subnormal.stl`.
+
+How to fix:
+    Re-export with the right unit, or find the exporter step that wrote garbage. `meshcheck
+    fix` does not invent coordinates.
+
+Options:
+    None.
+"""
+
+from collections.abc import Iterator
+
+from meshcheck.checks.base import plural
+from meshcheck.findings import Diagnostic
+
+CODE = "MC018"
+NAME = "extreme-coordinate"
+SEVERITY = "warning"
+SUMMARY = "Finite coordinates so large that products overflow, or subnormal (misread data)."
+
+HUGE = 1e100
+
+
+def run(ctx) -> Iterator[Diagnostic]:
+    import numpy as np
+
+    vertices = ctx.mesh.vertices
+    if not vertices.size:
+        return
+    precision = ctx.mesh.source.float_precision
+    tiny = float(np.finfo(np.float32 if precision == "float32" else np.float64).tiny)
+    magnitude = np.abs(np.where(np.isfinite(vertices), vertices, 0.0))
+    huge = np.flatnonzero((magnitude >= HUGE).any(axis=1))
+    if huge.size:
+        null = [k for k in ("area", "volume") if ctx.stats.get(k) is None]
+        consequence = f"; {' and '.join(null)} reported as null" if null else ""
+        yield Diagnostic(
+            int(huge.size),
+            f"{plural(int(huge.size), 'vertex', 'vertices')} with coordinates of magnitude "
+            f"≥ {HUGE:g} (largest {float(magnitude.max()):.3g}): lengths, areas and volumes "
+            f"overflow float arithmetic{consequence}",
+            tuple(int(i) for i in huge[: ctx.options.sample_size]),
+        )
+    subnormal = np.flatnonzero(((magnitude > 0) & (magnitude < tiny)).any(axis=1))
+    if subnormal.size:
+        yield Diagnostic(
+            int(subnormal.size),
+            f"{plural(int(subnormal.size), 'vertex', 'vertices')} with subnormal coordinates "
+            f"(non-zero, below {tiny:.3g}, the smallest normal {precision}): precision is lost; "
+            "usually misread binary data",
+            tuple(int(i) for i in subnormal[: ctx.options.sample_size]),
+        )
