@@ -429,3 +429,8 @@ def explain(code: str) -> None:
     click.echo(found.doc)
     if found.fixable:
         click.echo(f"\nmeshcheck fix step: {found.fixable}")
+
+
+from meshcheck.repair.command import fix  # noqa: E402  (click + stdlib only at import)
+
+main.add_command(fix)

@@ -1,0 +1,60 @@
+"""The child process an engine job runs in: limits first, then the job, then a result file.
+
+Run as `python -m meshcheck.repair._child PAYLOAD RESULT`. The limits are set before any
+engine is imported, so an engine that runs away hits them; a core dump is never written. The
+result (or the job's exception, in words) goes to a temporary file renamed into place, so a
+child that dies leaves no result at all and the parent knows it crashed. Anything the engines
+print (to either stream) goes to the parent's log file, never into the result.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import pickle
+import sys
+
+
+def _limit(memory: int, seconds: float) -> None:
+    try:
+        import resource
+    except ImportError:  # not a Unix: only the parent's wall-clock limit applies
+        return
+
+    def cap(kind: int, soft: int, hard: int) -> None:
+        _, ceiling = resource.getrlimit(kind)
+        if ceiling != resource.RLIM_INFINITY:
+            soft, hard = min(soft, ceiling), min(hard, ceiling)
+        resource.setrlimit(kind, (soft, hard))
+
+    cap(resource.RLIMIT_CORE, 0, 0)
+    if memory > 0:
+        cap(resource.RLIMIT_AS, memory, memory)
+    if seconds > 0:
+        cap(resource.RLIMIT_CPU, int(seconds) + 5, int(seconds) + 10)
+
+
+def main(payload_path: str, result_path: str) -> int:
+    with open(payload_path, "rb") as handle:
+        job = pickle.load(handle)
+    _limit(job["memory"], job["timeout"])
+    for entry in reversed(job.get("sys_path", [])):
+        if entry not in sys.path:
+            sys.path.insert(0, entry)
+    module_name, _, function_name = job["target"].partition(":")
+    try:
+        function = getattr(importlib.import_module(module_name), function_name)
+        outcome = {"result": function(job["payload"])}
+    except MemoryError:
+        outcome = {"memory_error": True}
+    except Exception as error:  # the engine said no: report its words to the parent
+        outcome = {"error": f"{type(error).__name__}: {error}"[:1000]}
+    temp = result_path + ".part"
+    with open(temp, "wb") as handle:
+        pickle.dump(outcome, handle, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(temp, result_path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1], sys.argv[2]))

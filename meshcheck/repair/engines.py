@@ -1,0 +1,307 @@
+"""The engines (pymeshlab, manifold3d), each call run in a child process under limits.
+
+Why a child: both engines are C++ that can segfault, abort, loop or eat memory on hostile
+input (pymeshlab's hole closing on degenerate-only meshes, its re-orientation on non-manifold
+input). In the child that costs a record with a code (MC020 engine-crashed, MC021 repair-failed),
+never the user's shell, and nothing is written. `run_job` starts `python -m
+meshcheck.repair._child` with a memory limit (RLIMIT_AS), a CPU limit and a wall-clock timeout,
+exchanges pickled arrays through files in a private temporary folder, and decodes how the child
+ended. The job functions below run only inside the child: they are the one place that imports
+an engine, and they pass every parameter explicitly (never pymeshlab's merge default of 1 % of
+the bounding box, never a face-deleting repair nobody asked for).
+
+Vertex and face identity survive the engines as tags: pymeshlab carries per-vertex and per-face
+quality through its filters (new faces get 0), manifold3d carries an extra vertex property
+channel and `face_id`. The parent maps the result back with those tags (`steps.realign`).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What a child may use: wall-clock seconds and bytes of address space."""
+
+    timeout: float = 300.0
+    memory: int = 4 << 30
+
+
+class EngineError(Exception):
+    """An engine job that did not produce a result; `code` is MC020 or MC021."""
+
+    def __init__(self, code: str, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+        self.message = message
+
+
+#: Job targets as "module:function"; module attributes so tests can point them elsewhere.
+PYMESHLAB_JOB = "meshcheck.repair.engines:pymeshlab_job"
+MANIFOLD_JOB = "meshcheck.repair.engines:manifold_job"
+VERIFY_JOB = "meshcheck.repair.engines:verify_job"
+
+
+def run_job(engine: str, target: str, payload: dict[str, Any], limits: Limits) -> Any:
+    """Run `target(payload)` in a child process; return its result or raise EngineError."""
+    root = str(Path(__file__).resolve().parent.parent.parent)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
+    env.setdefault("QT_QPA_PLATFORM", "offscreen")
+    with tempfile.TemporaryDirectory(prefix="meshcheck-engine-") as folder:
+        job_path = os.path.join(folder, "job.pickle")
+        result_path = os.path.join(folder, "result.pickle")
+        log_path = os.path.join(folder, "log.txt")
+        job = {
+            "target": target,
+            "payload": payload,
+            "memory": int(limits.memory),
+            "timeout": float(limits.timeout),
+            "sys_path": [os.path.abspath(p) for p in sys.path if p],
+        }
+        with open(job_path, "wb") as handle:
+            pickle.dump(job, handle, protocol=pickle.HIGHEST_PROTOCOL)
+        command = [sys.executable, "-m", "meshcheck.repair._child", job_path, result_path]
+        with open(log_path, "wb") as log:
+            child = subprocess.Popen(
+                command, stdin=subprocess.DEVNULL, stdout=log, stderr=log, env=env, cwd=folder
+            )
+            try:
+                status = child.wait(timeout=limits.timeout)
+            except subprocess.TimeoutExpired:
+                child.kill()
+                child.wait()
+                raise EngineError(
+                    "MC020",
+                    f"{engine} did not finish within the time limit ({limits.timeout:g} s) "
+                    "and was stopped",
+                ) from None
+            except BaseException:  # interrupted: never leave an engine running behind us
+                child.kill()
+                child.wait()
+                raise
+        tail = _tail(log_path)
+        if status < 0 or not os.path.exists(result_path):
+            raise EngineError("MC020", _death(engine, status, limits) + tail)
+        with open(result_path, "rb") as handle:
+            outcome = pickle.load(handle)
+    if outcome.get("memory_error"):
+        raise EngineError(
+            "MC020", f"{engine} ran out of memory (limit {_size(limits.memory)})" + tail
+        )
+    if "error" in outcome:
+        raise EngineError("MC021", f"{engine} failed: {outcome['error']}")
+    return outcome["result"]
+
+
+def _death(engine: str, status: int, limits: Limits) -> str:
+    if status < 0:
+        try:
+            name = signal.Signals(-status).name
+        except ValueError:
+            name = f"signal {-status}"
+        hint = {
+            "SIGXCPU": f" (CPU time limit, {limits.timeout:g} s)",
+            "SIGKILL": " (killed: possibly out of memory)",
+            "SIGABRT": f" (aborted: possibly out of memory, limit {_size(limits.memory)})",
+        }.get(name, "")
+        return f"{engine} crashed: the engine process was killed by {name}{hint}"
+    return f"{engine} crashed: the engine process exited with status {status} and no result"
+
+
+def _tail(path: str) -> str:
+    try:
+        with open(path, "rb") as handle:
+            text = handle.read()[-400:].decode("utf-8", "replace").strip()
+    except OSError:
+        return ""
+    lines = [line for line in text.splitlines() if line.strip()]
+    return f"; engine output: {lines[-1][:200]}" if lines else ""
+
+
+def _size(n: int) -> str:
+    return f"{n / (1 << 30):g} GiB" if n >= 1 << 30 else f"{n / (1 << 20):g} MiB"
+
+
+# -- jobs: these run in the child only -----------------------------------------------------------
+
+
+def _measures(ms: Any) -> dict[str, Any]:
+    return {
+        k: (v if isinstance(v, bool) else int(v)) for k, v in ms.get_topological_measures().items()
+    }
+
+
+def pymeshlab_job(payload: dict[str, Any]) -> dict[str, Any]:
+    """Run pymeshlab filters in order on one mesh; tags in vertex/face quality survive them."""
+    import numpy as np
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(
+        pymeshlab.Mesh(
+            vertex_matrix=np.ascontiguousarray(payload["vertices"], dtype=np.float64),
+            face_matrix=np.ascontiguousarray(payload["faces"], dtype=np.int32),
+            v_scalar_array=np.ascontiguousarray(payload["vertex_tags"], dtype=np.float64),
+            f_scalar_array=np.ascontiguousarray(payload["face_tags"], dtype=np.float64),
+        )
+    )
+    records = []
+    for name, params in payload["ops"]:
+        before = _measures(ms)
+        record: dict[str, Any] = {"op": name, "before": before, "filters": []}
+        skip = _pymeshlab_op(ms, pymeshlab, name, params, before, record["filters"])
+        if skip:
+            record["skipped"] = skip
+        record["after"] = _measures(ms) if not skip else before
+        records.append(record)
+    mesh = ms.current_mesh()
+    return {
+        "vertices": np.asarray(mesh.vertex_matrix(), dtype=np.float64),
+        "faces": np.asarray(mesh.face_matrix(), dtype=np.int64),
+        "vertex_tags": np.asarray(mesh.vertex_scalar_array(), dtype=np.float64),
+        "face_tags": np.asarray(mesh.face_scalar_array(), dtype=np.float64),
+        "records": records,
+    }
+
+
+def _pymeshlab_op(
+    ms: Any, pymeshlab: Any, name: str, params: dict, before: dict, filters: list
+) -> str | None:
+    """Apply one step's filters; return a reason when the step is skipped."""
+
+    def call(filter_name: str, **kwargs: Any) -> None:
+        out = getattr(ms, filter_name)(**kwargs)
+        shown = {
+            k: (v if isinstance(v, (int, float, str, bool)) else str(v)) for k, v in kwargs.items()
+        }
+        filters.append({"filter": filter_name, "params": shown, "result": out or {}})
+
+    if before["faces_number"] == 0:
+        return "the mesh has no faces"
+    if name == "weld-tolerance":
+        value = getattr(pymeshlab, "PureValue", None) or pymeshlab.AbsoluteValue
+        call("meshing_merge_close_vertices", threshold=value(float(params["distance"])))
+    elif name == "repair-non-manifold":
+        if params["method"] == "split":
+            call("meshing_repair_non_manifold_edges", method="Split Vertices")
+            call("meshing_repair_non_manifold_vertices", vertdispratio=0.0)
+        else:
+            call("meshing_repair_non_manifold_edges", method="Remove Faces")
+            call("compute_selection_by_non_manifold_per_vertex")
+            call("meshing_remove_selected_vertices")
+            call("meshing_remove_unreferenced_vertices")
+    elif name == "remove-small-components":
+        call(
+            "meshing_remove_connected_component_by_face_number",
+            mincomponentsize=int(params["faces"]),
+            removeunref=True,
+        )
+    elif name == "keep-largest":
+        import numpy as np
+
+        from meshcheck.topology import build
+
+        faces = np.asarray(ms.current_mesh().face_matrix(), dtype=np.int64)
+        largest = int(build(faces, ms.current_mesh().vertex_number()).comp_faces.max())
+        call(
+            "meshing_remove_connected_component_by_face_number",
+            mincomponentsize=largest,
+            removeunref=True,
+        )
+    elif name == "close-holes":
+        if before["non_two_manifold_edges"] or before["non_two_manifold_vertices"]:
+            return (
+                f"the mesh has {before['non_two_manifold_edges']} non-manifold edges and "
+                f"{before['non_two_manifold_vertices']} non-manifold vertices: pymeshlab's hole "
+                "closing needs a manifold mesh (add --repair-non-manifold)"
+            )
+        if before["boundary_edges"] == 0:
+            return "no holes"
+        if before["number_holes"] > params["max_holes"]:
+            return (
+                f"{before['number_holes']} holes (more than {params['max_holes']}): "
+                "probably loose triangles, not holes; not closed"
+            )
+        call(
+            "meshing_close_holes",
+            maxholesize=int(params["max_edges"]) + 1,  # pymeshlab closes holes *smaller* than
+            selected=False,
+            newfaceselected=False,
+            selfintersection=True,
+            refinehole=False,
+        )
+    else:
+        raise ValueError(f"unknown pymeshlab step {name!r}")
+    return None
+
+
+def manifold_job(payload: dict[str, Any]) -> dict[str, Any]:
+    """manifold3d's own cleanup: build a Manifold (it collapses degenerate and needle faces,
+    and refuses what is not an oriented 2-manifold), and return its mesh with the tags."""
+    import manifold3d
+    import numpy as np
+
+    vertices = np.asarray(payload["vertices"], dtype=np.float64)
+    tags = np.asarray(payload["vertex_tags"], dtype=np.float64)[:, None]
+    mesh = manifold3d.Mesh64(
+        vert_properties=np.ascontiguousarray(np.hstack([vertices, tags])),
+        tri_verts=np.ascontiguousarray(payload["faces"], dtype=np.uint64),
+        face_id=np.ascontiguousarray(payload["face_tags"], dtype=np.uint64),
+    )
+    solid = manifold3d.Manifold(mesh)
+    status = solid.status().name
+    if status != "NoError":
+        return {"status": status}
+    out = solid.to_mesh64()
+    props = np.asarray(out.vert_properties, dtype=np.float64)
+    return {
+        "status": status,
+        "vertices": np.ascontiguousarray(props[:, :3]),
+        "faces": np.asarray(out.tri_verts, dtype=np.int64),
+        "vertex_tags": props[:, 3].copy(),
+        "face_tags": np.asarray(out.face_id, dtype=np.float64),
+    }
+
+
+def verify_job(payload: dict[str, Any]) -> dict[str, Any]:
+    """Independent opinions on a written file: manifold3d's status and pymeshlab's measures."""
+    import manifold3d
+    import numpy as np
+
+    from meshcheck.io import load
+    from meshcheck.weld import weld
+
+    mesh = load(payload["path"], os.path.getsize(payload["path"]))  # read(n) allocates n bytes
+    welded = weld(mesh.vertices, "exact")
+    positions = np.zeros((welded.n_welded, 3))
+    positions[welded.remap] = mesh.vertices
+    faces = welded.remap[mesh.faces]
+    solid = manifold3d.Manifold(
+        manifold3d.Mesh64(
+            vert_properties=np.ascontiguousarray(positions),
+            tri_verts=np.ascontiguousarray(faces, dtype=np.uint64),
+        )
+    )
+    status = solid.status().name
+    opinion: dict[str, Any] = {"manifold3d": {"status": status}}
+    if status == "NoError":
+        opinion["manifold3d"].update(
+            genus=int(solid.genus()), volume=float(solid.volume()), triangles=int(solid.num_tri())
+        )
+    if payload.get("pymeshlab", True):
+        import pymeshlab
+
+        ms = pymeshlab.MeshSet()
+        ms.load_new_mesh(payload["path"])
+        opinion["pymeshlab"] = _measures(ms)
+    return opinion

@@ -1,0 +1,445 @@
+"""The fix pipeline: check the input, run the steps, stage the output, prove it, then decide.
+
+Order of events, and why: the input is checked first (an unreadable file stops here); the steps
+run on an in-memory state; the result is encoded and staged as a temporary file in OUT's folder;
+the full check runs on those staged bytes (so the proof is about the file that will exist, float32
+rounding and all) and manifold3d/pymeshlab give their opinion on them; only when nothing at or
+above --fail-on remains (or --keep-partial asked) is the staged file renamed over OUT — after
+IN.orig is written and fsynced for --in-place. Every other path removes the staged file. The
+input is opened for reading only.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from typing import Any
+
+from meshcheck.checks import BY_CODE
+from meshcheck.errors import MeshReadError
+from meshcheck.findings import Severity
+from meshcheck.options import CheckOptions
+from meshcheck.repair.engines import EngineError, Limits
+from meshcheck.repair.proof import Proof
+from meshcheck.repair.steps import StepRecord
+
+
+@dataclass(frozen=True)
+class FixOptions:
+    """What the user asked the repair to do."""
+
+    close_holes: int | None = None  # holes with at most this many boundary edges
+    repair_non_manifold: str | None = None  # "split" or "remove"
+    remove_small_components: int | None = None  # components with fewer faces than this
+    keep_largest: bool = False
+    weld_tolerance: float | None = None
+    engine: str = "pymeshlab"  # "manifold": add manifold3d's own cleanup
+    fail_on: str = "error"
+    allow_open: bool = False
+    verify: bool = True
+    limits: Limits = field(default_factory=Limits)
+
+    def check_options(self) -> CheckOptions:
+        return CheckOptions(fail_on=self.fail_on, allow_open=self.allow_open)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "close_holes": self.close_holes,
+            "repair_non_manifold": self.repair_non_manifold,
+            "remove_small_components": self.remove_small_components,
+            "keep_largest": self.keep_largest,
+            "weld_tolerance": self.weld_tolerance,
+            "engine": self.engine,
+            "fail_on": self.fail_on,
+            "allow_open": self.allow_open,
+            "verify": self.verify,
+            "engine_timeout": self.limits.timeout,
+            "engine_memory": self.limits.memory,
+        }
+
+
+@dataclass(frozen=True)
+class FixRequest:
+    input: str
+    output: str | None  # None: dry run without -o
+    output_format: str
+    options: FixOptions
+    dry_run: bool = False
+    keep_partial: bool = False
+    in_place: bool = False
+    backup: bool = True
+
+
+@dataclass(frozen=True)
+class FixReport:
+    """Everything about one fix, ready to render."""
+
+    input: str
+    output: str | None
+    output_format: str
+    dry_run: bool
+    written: bool
+    backup: str | None
+    steps: tuple[StepRecord, ...]
+    proof: Proof | None
+    verifier: dict[str, Any] | None
+    kept: tuple[str, ...]
+    dropped: tuple[tuple[str, str], ...]
+    error: dict[str, str] | None
+    blocked: str | None
+    verdict: str
+    exit_code: int
+    options: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        from meshcheck._version import __version__
+
+        return {
+            "schema": "meshcheck/fix/v1",
+            "meshcheck_version": __version__,
+            "input": self.input,
+            "output": self.output,
+            "output_format": self.output_format,
+            "dry_run": self.dry_run,
+            "written": self.written,
+            "backup": self.backup,
+            "verdict": self.verdict,
+            "exit_code": self.exit_code,
+            "options": self.options,
+            "steps": [s.to_dict() for s in self.steps],
+            "proof": self.proof.to_dict() if self.proof else None,
+            "verifier": self.verifier,
+            "attributes": {
+                "kept": list(self.kept),
+                "dropped": [{"attribute": a, "why": w} for a, w in self.dropped],
+            },
+            "blocked": self.blocked,
+            "error": self.error,
+        }
+
+
+def error_report(request: FixRequest, code: str, message: str, steps=()) -> FixReport:
+    """A report for a fix that stopped: the code, the reason, the steps so far, exit 1 (3)."""
+    name = BY_CODE[code].name if code in BY_CODE else "error"
+    exit_code = 3 if code == "MC090" else 1
+    return FixReport(
+        input=request.input,
+        output=request.output,
+        output_format=request.output_format,
+        dry_run=request.dry_run,
+        written=False,
+        backup=None,
+        steps=tuple(steps),
+        proof=None,
+        verifier=None,
+        kept=(),
+        dropped=(),
+        error={"code": code, "message": message},
+        blocked=None,
+        verdict=f"{name} ({code}): {message}; nothing written",
+        exit_code=exit_code,
+        options=request.options.to_dict(),
+    )
+
+
+def run_fix(request: FixRequest) -> FixReport:
+    """Run one fix; every failure becomes a report with a code, never a half-written file."""
+    from meshcheck.runner import check_path
+
+    check_options = request.options.check_options()
+    before = check_path(request.input, check_options)
+    if before.status == "error" and before.error:
+        return error_report(request, before.error["code"], before.error["message"])
+    steps: list[StepRecord] = []
+    try:
+        from meshcheck.io import read_bytes, reader_for
+        from meshcheck.repair.attributes import load_state
+
+        size = min(os.path.getsize(request.input), check_options.max_file_size)
+        data = read_bytes(request.input, size)  # read(n) allocates n: ask for what is there
+        state = load_state(reader_for(request.input)(data), data)
+        state, blocked = repair(state, request.options, steps)
+    except MeshReadError as error:
+        return error_report(request, error.code, error.message, steps)
+    except EngineError as error:
+        return error_report(request, error.code, error.message, steps)
+    return _write_and_prove(request, state, steps, blocked, before)
+
+
+def repair(state: Any, options: FixOptions, steps: list[StepRecord]) -> tuple[Any, str | None]:
+    """Run the steps in order, appending their records; return the state and a blocking reason."""
+    from meshcheck.repair import steps as s
+
+    state, record = s.weld(state)
+    steps.append(record)
+    if options.weld_tolerance:
+        state = _pymeshlab(
+            state, [("weld-tolerance", {"distance": options.weld_tolerance})], options, steps
+        )
+    for step in (s.remove_duplicate_faces, s.remove_degenerate_faces, s.remove_unreferenced):
+        state, record = step(state)
+        steps.append(record)
+    state, record, non_orientable = s.orient(state)
+    steps.append(record)
+    blocked = None
+    if non_orientable:
+        blocked = (
+            f"{non_orientable} component{'s are' if non_orientable > 1 else ' is'} "
+            "non-orientable (one-sided, like a Möbius strip or a Klein bottle): no winding "
+            "makes it consistent, so it cannot be oriented"
+        )
+    ops = []
+    if options.repair_non_manifold:
+        ops.append(("repair-non-manifold", {"method": options.repair_non_manifold}))
+    if options.remove_small_components:
+        ops.append(("remove-small-components", {"faces": options.remove_small_components}))
+    if options.keep_largest:
+        ops.append(("keep-largest", {}))
+    if options.close_holes is not None:
+        ops.append(("close-holes", {"max_edges": options.close_holes, "max_holes": s.MAX_HOLES}))
+    if ops and blocked:
+        for name, _ in ops:
+            steps.append(StepRecord(name, "pymeshlab", "skipped", "the mesh cannot be oriented"))
+    elif ops:
+        state = _pymeshlab(state, ops, options, steps)
+        if state.n_faces:
+            again, record, spoiled = s.orient(state, again=True)
+            if record.status != "no change":
+                state = again
+                steps.append(record)
+            if spoiled:
+                blocked = (
+                    f"the engine steps left {spoiled} non-orientable component"
+                    f"{'s' if spoiled > 1 else ''} (one-sided): no winding makes "
+                    f"{'them' if spoiled > 1 else 'it'} consistent"
+                )
+    state, record = s.outward(state)
+    steps.append(record)
+    if options.engine == "manifold":
+        state = _manifold(state, options, steps)
+    return state, blocked
+
+
+def _pymeshlab(state: Any, ops: list, options: FixOptions, steps: list[StepRecord]) -> Any:
+    from meshcheck.repair import engines
+    from meshcheck.repair import steps as s
+
+    if state.n_faces == 0:
+        for name, _ in ops:
+            steps.append(StepRecord(name, "pymeshlab", "skipped", "no faces left"))
+        return state
+    payload, groups, n_topo = s.engine_input(state)
+    payload["ops"] = ops
+    result = engines.run_job("pymeshlab", engines.PYMESHLAB_JOB, payload, options.limits)
+    state, copies = s.realign(state, groups, n_topo, result)
+    split = options.repair_non_manifold == "split" and copies.any()
+    if split:
+        state = s.offset_copies(state, copies)
+    for (name, params), record in zip(ops, result["records"], strict=True):
+        steps.append(_pymeshlab_record(name, params, record, split, int(copies.sum())))
+    return state
+
+
+def _pymeshlab_record(name, params, record, split: bool, n_copies: int) -> StepRecord:
+    from meshcheck.repair.steps import SPLIT_OFFSET, pymeshlab_changes
+
+    filters = [f["filter"] for f in record["filters"]]
+    details = {"filters": record["filters"]}
+    if record.get("skipped"):
+        return StepRecord(name, "pymeshlab", "skipped", record["skipped"], {}, details)
+    changes = pymeshlab_changes(record)
+    b, a = record["before"], record["after"]
+    engine = "pymeshlab"
+    parts = []
+    if name == "close-holes":
+        # the filter's own "closed_holes" counts attempts; the measures say what happened
+        closed = b["number_holes"] - a["number_holes"]
+        added = a["faces_number"] - b["faces_number"]
+        changes.update(holes_closed=closed, faces_added=added)
+        parts.append(
+            f"closed {closed} of {b['number_holes']} holes (holes of up to {params['max_edges']} "
+            f"boundary edges are tried; a patch that would cut the surface is refused), "
+            f"{added} faces added; {a['number_holes']} holes remain"
+        )
+    elif name == "repair-non-manifold":
+        parts.append(
+            f"non-manifold edges {b['non_two_manifold_edges']} → {a['non_two_manifold_edges']}, "
+            f"non-manifold vertices {b['non_two_manifold_vertices']} → "
+            f"{a['non_two_manifold_vertices']}, faces {b['faces_number']} → {a['faces_number']}"
+        )
+        if params["method"] == "split" and split:
+            engine = "pymeshlab + meshcheck"
+            changes["vertex_copies"] = n_copies
+            parts.append(
+                f"{n_copies} split vertex copies moved {100 * SPLIT_OFFSET:g} % of the way to "
+                "their own fan's centre (meshcheck), so an exact weld cannot join them again"
+            )
+    elif name in ("remove-small-components", "keep-largest"):
+        removed = b["faces_number"] - a["faces_number"]
+        changes["faces_removed"] = removed
+        parts.append(
+            f"components {b['connected_components_number']} → "
+            f"{a['connected_components_number']}; {removed} faces removed"
+        )
+    elif name == "weld-tolerance":
+        merged = b["vertices_number"] - a["vertices_number"]
+        changes["vertices_merged"] = merged
+        parts.append(
+            f"merged {merged} vertices closer than {params['distance']:g} (absolute distance); "
+            f"boundary edges {b['boundary_edges']} → {a['boundary_edges']}"
+        )
+    status = "applied" if changes and any(v for v in changes.values()) else "no change"
+    if b == a:
+        status = "no change"
+    message = "; ".join(parts) + f" [{', '.join(filters)}]"
+    return StepRecord(name, engine, status, message, changes, details)
+
+
+def _manifold(state: Any, options: FixOptions, steps: list[StepRecord]) -> Any:
+    from meshcheck.repair import engines
+    from meshcheck.repair import steps as s
+
+    if state.n_faces == 0:
+        steps.append(StepRecord("manifold-cleanup", "manifold3d", "skipped", "no faces left"))
+        return state
+    payload, groups, n_topo = s.engine_input(state)
+    result = engines.run_job("manifold3d", engines.MANIFOLD_JOB, payload, options.limits)
+    if result["status"] != "NoError":
+        steps.append(
+            StepRecord(
+                "manifold-cleanup",
+                "manifold3d",
+                "refused",
+                f"manifold3d rejects the mesh ({result['status']}): it only accepts an oriented "
+                "2-manifold; the mesh is left as the other steps made it",
+            )
+        )
+        return state
+    before_faces, before_vertices = state.n_faces, int(payload["vertices"].shape[0])
+    state, _ = s.realign(state, groups, n_topo, result)
+    removed = before_faces - state.n_faces
+    merged = before_vertices - int(result["vertices"].shape[0])
+    changes = {"faces_removed": removed, "vertices_removed": merged}
+    steps.append(
+        StepRecord(
+            "manifold-cleanup",
+            "manifold3d",
+            "applied" if removed or merged else "no change",
+            f"Manifold(Mesh64) accepted the mesh; it collapsed {removed} degenerate or needle "
+            f"faces and {merged} vertices",
+            changes,
+        )
+    )
+    return state
+
+
+def _write_and_prove(
+    request: FixRequest, state: Any, steps: list[StepRecord], blocked: str | None, before: Any
+) -> FixReport:
+    from meshcheck.repair import engines, writers
+    from meshcheck.repair.proof import diff
+    from meshcheck.runner import check_path
+
+    options = request.options
+    encoded = writers.encode(state, request.output_format)
+    steps.append(
+        StepRecord(
+            "rewrite",
+            "meshcheck",
+            "applied",
+            f"{request.output_format.upper()}: {encoded.polygons} records"
+            + (f"; {'; '.join(encoded.notes)}" if encoded.notes else ""),
+            {"records": encoded.polygons, "polygons_rejoined": encoded.rejoined},
+        )
+    )
+    suffix = writers.EXTENSIONS[request.output_format]
+    target = request.output or (os.path.splitext(request.input)[0] + suffix)
+    scratch = tempfile.TemporaryDirectory(prefix="meshcheck-dry-") if request.dry_run else None
+    temp = None
+    written = False
+    backup_path = None
+    verifier = None
+    try:
+        folder = scratch.name if scratch else None
+        temp = writers.stage(os.path.splitext(target)[0] + suffix, encoded.data, folder)
+        after = check_path(temp, options.check_options())
+        after = _renamed(after, target)
+        proof = diff(before, after)
+        if options.verify and after.status == "ok" and after.stats and after.stats["faces"]:
+            try:
+                verifier = engines.run_job(
+                    "verifier", engines.VERIFY_JOB, {"path": temp}, options.limits
+                )
+            except EngineError as error:
+                return error_report(request, error.code, error.message, steps)
+        failing = proof.failing_after(Severity.parse(options.fail_on))
+        ok = not failing and blocked is None
+        if not request.dry_run and (ok or (request.keep_partial and blocked is None)):
+            if request.in_place and request.backup:
+                backup_path = request.input + ".orig"
+                writers.backup(request.input, backup_path)
+            writers.install(temp, target)
+            temp = None
+            written = True
+    except OSError as error:
+        where = error.filename or target
+        return error_report(request, "MC021", f"could not write {where}: {error.strerror}", steps)
+    finally:
+        writers.discard(temp)
+        if scratch:
+            scratch.cleanup()
+    verdict = _verdict(request, proof, failing, blocked, written, target)
+    return FixReport(
+        input=request.input,
+        output=target if not request.dry_run or request.output else request.output,
+        output_format=request.output_format,
+        dry_run=request.dry_run,
+        written=written,
+        backup=backup_path,
+        steps=tuple(steps),
+        proof=proof,
+        verifier=verifier,
+        kept=encoded.kept,
+        dropped=encoded.dropped,
+        error=None,
+        blocked=blocked,
+        verdict=verdict,
+        exit_code=0 if ok else 1,
+        options=options.to_dict(),
+    )
+
+
+def _renamed(report: Any, path: str) -> Any:
+    from dataclasses import replace
+
+    return replace(report, path=path)
+
+
+def _verdict(
+    request: FixRequest,
+    proof: Proof,
+    failing: list[str],
+    blocked: str | None,
+    written: bool,
+    target: str,
+) -> str:
+    counts = (
+        f"{len(proof.fixed)} fixed, {len(proof.still_failing)} still failing, "
+        f"{len(proof.newly_introduced)} newly introduced"
+    )
+    where = f"wrote {target}" if written else "nothing written"
+    if blocked:
+        return f"cannot be repaired: {blocked}; {where}"
+    if failing:
+        fail_on = request.options.fail_on
+        hint = "" if written or request.dry_run else " (--keep-partial writes the improved file)"
+        return (
+            f"not repaired: {', '.join(failing)} remain at --fail-on {fail_on} ({counts}); "
+            f"{where}{hint}"
+        )
+    if request.dry_run:
+        return f"dry run: the repair would pass ({counts}); nothing written"
+    if not proof.fixed:
+        return f"nothing to repair: the output passes ({counts}); {where}"
+    return f"repaired: {counts}; {where}"

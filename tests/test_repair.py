@@ -1,0 +1,335 @@
+"""`meshcheck fix`: one fixture per step, proved by re-checking, with attributes and files kept.
+
+Every repair case asserts: the exit code; the exact fixed / still failing / newly introduced
+lists; exactly which steps changed something (and with which engine); that the written file
+passes `meshcheck check`; that pymeshlab's topological measures of the written file (its own
+loader, in the verifier child) agree with ours and manifold3d accepts it; and that the input's
+bytes are unchanged. Then the attribute cases (UVs through a flip, PLY colours, STL attribute
+bytes), the engine crash / failure / timeout records, and the rules about existing files.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from meshcheck.options import CheckOptions
+from meshcheck.repair import engines
+from meshcheck.repair.command import fix
+from meshcheck.runner import check_path
+from tests.conftest import ROOT
+
+REPAIR = ROOT / "fixtures" / "repair"
+
+
+def run(*args: str) -> tuple[int, dict]:
+    result = CliRunner().invoke(fix, [*args, "--format", "json"], catch_exceptions=False)
+    return result.exit_code, json.loads(result.output) if result.output.startswith("{") else {}
+
+
+def applied(report: dict) -> dict[str, str]:
+    return {s["name"]: s["engine"] for s in report["steps"] if s["status"] == "applied"}
+
+
+# name, options, fixed, still failing, applied steps (besides "rewrite")
+CASES = [
+    ("flipped_face.ply", [], ["MC402"], [], {"orient": "meshcheck"}),
+    ("inverted_solid.stl", [], ["MC403"], [], {"weld": "meshcheck", "outward": "meshcheck"}),
+    (
+        "duplicate_face.obj",
+        [],
+        ["MC102", "MC103", "MC201", "MC204"],
+        [],
+        {"remove-duplicate-faces": "meshcheck"},
+    ),
+    ("degenerate_face.off", [], ["MC104"], [], {"remove-degenerate-faces": "meshcheck"}),
+    ("unreferenced_vertices.obj", [], ["MC006"], [], {"remove-unreferenced": "meshcheck"}),
+    ("open_box.obj", ["--close-holes", "4"], ["MC101", "MC201"], [], {"close-holes": "pymeshlab"}),
+    (
+        "pinch_vertex.obj",
+        ["--repair-non-manifold", "split"],
+        ["MC301"],
+        ["MC404"],
+        {"repair-non-manifold": "pymeshlab + meshcheck"},
+    ),
+    (
+        "fin.obj",
+        ["--repair-non-manifold", "remove"],
+        ["MC101", "MC102", "MC201", "MC204"],
+        [],
+        {"repair-non-manifold": "pymeshlab"},
+    ),
+    ("textured_flipped.obj", [], ["MC402"], ["MC015"], {"orient": "meshcheck"}),
+    (
+        "cracked_cube.stl",
+        ["--weld-tolerance", "1e-5"],
+        ["MC101", "MC105", "MC201"],
+        [],
+        {"weld": "meshcheck", "weld-tolerance": "pymeshlab"},
+    ),
+    (
+        "two_shells.obj",
+        ["--remove-small-components", "5"],
+        ["MC404"],
+        [],
+        {"remove-small-components": "pymeshlab"},
+    ),
+    ("two_shells.obj", ["--keep-largest"], ["MC404"], [], {"keep-largest": "pymeshlab"}),
+]
+
+
+@pytest.mark.parametrize(
+    "name,options,fixed,still,steps", CASES, ids=[c[0] + str(c[1]) for c in CASES]
+)
+def test_each_step_repairs_and_proves(tmp_path, name, options, fixed, still, steps) -> None:
+    source = REPAIR / name
+    before = source.read_bytes()
+    out = tmp_path / f"fixed{source.suffix}"
+    code, report = run(str(source), "-o", str(out), *options)
+    assert code == 0, report["verdict"]
+    assert source.read_bytes() == before
+    proof = report["proof"]
+    assert (proof["fixed"], proof["still_failing"], proof["newly_introduced"]) == (fixed, still, [])
+    assert {k: v for k, v in applied(report).items() if k != "rewrite"} == steps
+    assert report["written"] and out.is_file()
+    written = check_path(str(out), CheckOptions())
+    assert written.status == "ok" and not written.fails(CheckOptions().fail_severity)
+    stats, theirs = written.stats, report["verifier"]["pymeshlab"]
+    assert theirs["faces_number"] == stats["faces"]
+    assert theirs["vertices_number"] == stats["vertices"]
+    assert theirs["edges_number"] == stats["edges"]
+    assert theirs["boundary_edges"] == stats["boundary_edges"] == 0
+    assert theirs["connected_components_number"] == stats["components"]
+    assert theirs["is_mesh_two_manifold"] and theirs["genus"] == stats["genus"]
+    assert report["verifier"]["manifold3d"]["status"] == "NoError"
+    assert report["verifier"]["manifold3d"]["volume"] > 0
+    assert not list(tmp_path.glob(".meshcheck-fix-*"))
+
+
+def test_non_orientable_is_said_plainly_and_nothing_is_written(tmp_path) -> None:
+    out = tmp_path / "strip.obj"
+    code, report = run(str(REPAIR / "moebius.obj"), "-o", str(out), "--keep-partial")
+    assert code == 1 and not out.exists() and not report["written"]
+    assert "non-orientable" in report["blocked"] and "Möbius" in report["verdict"]
+    orient = next(s for s in report["steps"] if s["name"] == "orient")
+    assert orient["status"] == "refused"
+    proof = report["proof"]
+    assert (proof["fixed"], proof["still_failing"], proof["newly_introduced"]) == (
+        [],
+        ["MC101", "MC201", "MC401"],
+        [],
+    )
+
+
+def _obj_corners(path: Path) -> list[tuple[tuple[str, str, str], ...]]:
+    """Face records of an OBJ as tuples of (position text, uv text, normal text) corners."""
+    v, vt, vn, faces = [], [], [], []
+    for line in path.read_text().splitlines():
+        words = line.split()
+        if not words:
+            continue
+        if words[0] == "v":
+            v.append(tuple(float(x) for x in words[1:4]))
+        elif words[0] == "vt":
+            vt.append(tuple(float(x) for x in words[1:]))
+        elif words[0] == "vn":
+            vn.append(tuple(float(x) for x in words[1:]))
+        elif words[0] == "f":
+            corners = []
+            for token in words[1:]:
+                i, t, n = [*token.split("/"), "", ""][:3]
+                corners.append((v[int(i) - 1], vt[int(t) - 1] if t else None, vn[int(n) - 1]))
+            faces.append(tuple(corners))
+    return faces
+
+
+def _cyclic(face: tuple) -> tuple:
+    k = face.index(min(face))
+    return face[k:] + face[:k]
+
+
+def test_uvs_normals_and_groups_survive_a_flip(tmp_path) -> None:
+    source = REPAIR / "textured_flipped.obj"
+    out = tmp_path / "fixed.obj"
+    code, _ = run(str(source), "-o", str(out), "--no-verify")
+    assert code == 0
+    before, after = _obj_corners(source), _obj_corners(out)
+    assert len(after) == 6  # quads stay quads
+    expected = list(before)
+    expected[3] = (before[3][0], *before[3][:0:-1])  # the +x quad, wound the right way
+    assert [_cyclic(f) for f in after] == [_cyclic(f) for f in expected]
+    lines = out.read_text().splitlines()
+    for statement in ("mtllib cube.mtl", "g caps", "usemtl side_material", "s 1"):
+        assert statement in lines
+
+
+def test_ply_vertex_colours_survive(tmp_path) -> None:
+    from meshcheck.io import load
+
+    source = REPAIR / "flipped_face.ply"
+    out = tmp_path / "fixed.ply"
+    assert run(str(source), "-o", str(out), "--no-verify")[0] == 0
+
+    def colours(path: Path) -> dict:
+        data = path.read_bytes()
+        body = data.index(b"end_header\n") + len(b"end_header\n")
+        mesh = load(str(path))
+        record = np.dtype([("xyz", "<f4", 3), ("rgba", "u1", 4)])
+        rows = np.frombuffer(data, record, count=mesh.vertices.shape[0], offset=body)
+        return {tuple(r["xyz"].tolist()): tuple(r["rgba"].tolist()) for r in rows}
+
+    assert colours(out) == colours(source) and len(colours(out)) == 8
+
+
+def test_stl_attribute_bytes_survive_the_outward_flip(tmp_path) -> None:
+    source = REPAIR / "inverted_solid.stl"
+    out = tmp_path / "fixed.stl"
+    assert run(str(source), "-o", str(out), "--no-verify")[0] == 0
+    record = np.dtype([("n", "<f4", 3), ("p", "<f4", (3, 3)), ("a", "<u2")])
+
+    def attributes(path: Path) -> dict:
+        rows = np.frombuffer(path.read_bytes(), record, offset=84)
+        return {tuple(sorted(map(tuple, r["p"].tolist()))): int(r["a"]) for r in rows}
+
+    assert attributes(out) == attributes(source)
+    assert not out.read_bytes().startswith(b"solid")
+
+
+# -- engines: crash, failure, time limit --------------------------------------------------------
+
+
+def die_by_signal(payload: dict) -> None:
+    """A job standing in for an engine that segfaults."""
+    os.kill(os.getpid(), signal.SIGSEGV)
+
+
+def raise_an_error(payload: dict) -> None:
+    raise RuntimeError("the filter refused this mesh")
+
+
+def sleep_forever(payload: dict) -> None:
+    time.sleep(60)
+
+
+@pytest.mark.parametrize(
+    "job,code,words",
+    [
+        ("die_by_signal", "MC020", "SIGSEGV"),
+        ("raise_an_error", "MC021", "the filter refused this mesh"),
+        ("sleep_forever", "MC020", "time limit"),
+    ],
+)
+def test_engine_failure_is_a_record_and_leaves_no_file(tmp_path, monkeypatch, job, code, words):
+    monkeypatch.setattr(engines, "PYMESHLAB_JOB", f"tests.test_repair:{job}")
+    out = tmp_path / "fixed.obj"
+    started = time.monotonic()
+    status, report = run(
+        str(REPAIR / "open_box.obj"), "-o", str(out), "--close-holes", "4", "--engine-timeout", "2"
+    )
+    assert status == 1 and report["error"]["code"] == code and words in report["error"]["message"]
+    assert not report["written"] and not out.exists() and not list(tmp_path.iterdir())
+    assert time.monotonic() - started < 30
+
+
+# -- files: existing OUT, in-place, dry run, keep-partial ------------------------------------------
+
+
+def test_existing_out_survives_without_force(tmp_path) -> None:
+    out = tmp_path / "fixed.obj"
+    out.write_text("keep me\n")
+    result = CliRunner().invoke(fix, [str(REPAIR / "flipped_face.ply"), "-o", str(out)])
+    assert result.exit_code == 2 and "--force" in result.output
+    assert out.read_text() == "keep me\n"
+    code, report = run(str(REPAIR / "flipped_face.ply"), "-o", str(out), "--force", "--no-verify")
+    assert code == 0 and report["written"] and out.read_text() != "keep me\n"
+
+
+def test_out_naming_the_input_is_refused(tmp_path) -> None:
+    mesh = tmp_path / "part.obj"
+    shutil.copy(REPAIR / "textured_flipped.obj", mesh)
+    before = mesh.read_bytes()
+    result = CliRunner().invoke(fix, [str(mesh), "-o", str(mesh), "--force"])
+    assert result.exit_code == 2 and mesh.read_bytes() == before
+
+
+def test_in_place_keeps_a_backup(tmp_path) -> None:
+    mesh = tmp_path / "part.ply"
+    shutil.copy(REPAIR / "flipped_face.ply", mesh)
+    before = mesh.read_bytes()
+    code, report = run(str(mesh), "--in-place", "--no-verify")
+    assert code == 0 and report["backup"] == str(mesh) + ".orig"
+    assert Path(report["backup"]).read_bytes() == before
+    assert not check_path(str(mesh), CheckOptions()).findings
+    result = CliRunner().invoke(fix, [str(mesh), "--in-place"])
+    assert result.exit_code == 2 and Path(report["backup"]).read_bytes() == before
+
+
+def test_dry_run_writes_nothing(tmp_path) -> None:
+    mesh = tmp_path / "box.obj"
+    shutil.copy(REPAIR / "open_box.obj", mesh)
+    code, report = run(str(mesh), "--dry-run", "--close-holes", "4", "--no-verify")
+    assert code == 0 and report["dry_run"] and not report["written"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["box.obj"]
+    assert report["proof"]["fixed"] == ["MC101", "MC201"]
+
+
+def test_keep_partial_writes_the_improved_file_and_still_fails(tmp_path) -> None:
+    out = tmp_path / "fixed.obj"
+    code, report = run(str(REPAIR / "open_box.obj"), "-o", str(out), "--no-verify")
+    assert code == 1 and not out.exists() and "--keep-partial" in report["verdict"]
+    code, report = run(
+        str(REPAIR / "open_box.obj"), "-o", str(out), "--keep-partial", "--no-verify"
+    )
+    assert code == 1 and out.exists() and report["proof"]["still_failing"] == ["MC101", "MC201"]
+
+
+def test_text_report_names_steps_engines_and_proof(tmp_path) -> None:
+    out = tmp_path / "fixed.obj"
+    result = CliRunner().invoke(
+        fix, [str(REPAIR / "open_box.obj"), "-o", str(out), "--close-holes", "4"]
+    )
+    assert result.exit_code == 0
+    for words in ("repaired", "close-holes", "pymeshlab", "fixed", "MC101", "manifold3d  NoError"):
+        assert words in result.output
+
+
+def test_fix_command_imports_only_click_and_the_standard_library() -> None:
+    probe = "import sys, meshcheck.repair.command; print('numpy' in sys.modules)"
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert result.stdout.strip() == "False"
+
+
+def test_manifold_engine_path_names_its_engine(tmp_path) -> None:
+    out = tmp_path / "fixed.ply"
+    code, report = run(str(REPAIR / "flipped_face.ply"), "-o", str(out), "--engine", "manifold")
+    assert code == 0 and report["written"]
+    step = next(s for s in report["steps"] if s["name"] == "manifold-cleanup")
+    assert step["engine"] == "manifold3d" and "accepted" in step["message"]
+
+
+def test_fixtures_are_what_the_script_makes(tmp_path) -> None:
+    from scripts.make_repair_fixtures import build
+
+    made = build(tmp_path)
+    assert sorted(p.name for p in made) == sorted(p.name for p in REPAIR.iterdir())
+    for path in made:
+        assert path.read_bytes() == (REPAIR / path.name).read_bytes(), path.name
+
+
+def test_unwritable_out_is_a_record_not_a_traceback(tmp_path) -> None:
+    out = tmp_path / "no" / "such" / "folder" / "fixed.ply"
+    code, report = run(str(REPAIR / "flipped_face.ply"), "-o", str(out), "--no-verify")
+    assert (
+        code == 1 and report["error"]["code"] == "MC021" and "could not write" in report["verdict"]
+    )
+    assert not (tmp_path / "no").exists()
