@@ -10,8 +10,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import shlex
 import sys
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +30,7 @@ from bench.run import (
     time_jobs,
 )
 from bench.tools import available as tool_available
-from bench.tools import make_tools, versions
+from bench.tools import make_tools, meshcheck_cold_args, versions
 
 BENCH = Path(__file__).resolve().parent
 REPO = BENCH.parent
@@ -57,6 +61,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     )
     p.add_argument("--quick", action="store_true", help="smoke test: 10k only, N=1, no batch")
     p.add_argument("--python", default=sys.executable, help="interpreter for meshcheck")
+    p.add_argument(
+        "--meshcheck-args",
+        dest="meshcheck_args_text",
+        default="",
+        help="extra flags for `meshcheck check` (the harness adds --no-cache and --timeout)",
+    )
     p.add_argument(
         "--peer-python", default=None, help="interpreter for floor/trimesh/... (default --python)"
     )
@@ -89,7 +99,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def select_tools(args: argparse.Namespace, log) -> list:
     """The tools that were asked for and can run here; say why others are skipped."""
-    tools = make_tools(args.python, args.peer_python)
+    tools = make_tools(args.python, args.peer_python, args.meshcheck_args)
     names = [t.name for t in tools]
     if args.tools:
         wanted = [w.strip() for w in args.tools.split(",") if w.strip()]
@@ -122,12 +132,17 @@ def main(argv: list[str] | None = None) -> int:
     measure.force_rss_method(args.rss)
     facts = report.machine_facts(REPO)
     facts["peak RSS via"] = measure.rss_method()
+    load_start = os.getloadavg()[0]
     log(
         f"meshcheck bench — {facts['date']}, {facts['nproc']} cpu, {facts['memory']}, "
         f"{facts['cpu']}"
     )
+    extra = shlex.split(args.meshcheck_args_text or "")
+    args.meshcheck_args = (*meshcheck_cold_args(args.python, REPO, args.timeout), *extra)
+    facts["meshcheck flags added"] = " ".join(args.meshcheck_args) or "none"
     tools = select_tools(args, log)
     log("  tools: " + ", ".join(t.name for t in tools))
+    log(f"  meshcheck flags added: {facts['meshcheck flags added']}")
     vers = versions(args.peer_python, args.python, REPO)
     log("  versions: " + ", ".join(f"{k} {v}" for k, v in vers.items()))
 
@@ -227,8 +242,18 @@ def main(argv: list[str] | None = None) -> int:
         ):
             batch_single[m.tool] = m
 
-    n_batch = len(batch[1]) if batch else 0
-    results = render(args, facts, vers, single, profiles, batch_ms, batch_single, n_batch, log)
+    facts["load average (start, end)"] = f"{load_start:.2f}, {os.getloadavg()[0]:.2f}"
+    outcome = Outcome(
+        facts=facts,
+        versions=vers,
+        tool_notes={t.name: t.note for t in tools},
+        single=single,
+        profiles=profiles,
+        batch=batch_ms,
+        batch_single=batch_single,
+        batch_files=len(batch[1]) if batch else 0,
+    )
+    results = render(args, outcome, log)
     results["elapsed_s"] = time.perf_counter() - t_start
     out = args.json or args.cache / "last.json"
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -239,44 +264,51 @@ def main(argv: list[str] | None = None) -> int:
     return 1 if (args.strict and (wrong or mc_failed)) else 0
 
 
-def render(
-    args, facts, vers, single, profiles, batch_ms, batch_single, batch_files, log
-) -> dict[str, Any]:
+@dataclass
+class Outcome:
+    """Everything one sitting measured, for the tables, the docs and the raw JSON."""
+
+    facts: dict[str, Any]
+    versions: dict[str, str]
+    tool_notes: dict[str, str]
+    single: list[Measurement]
+    profiles: dict[str, dict[str, float]]
+    batch: list[Measurement]
+    batch_single: dict[str, Measurement]
+    batch_files: int
+
+
+def render(args: argparse.Namespace, o: Outcome, log: Callable[[str], None]) -> dict[str, Any]:
     """Print the tables, write docs if asked, and return the raw results document."""
     md: list[str] = []
-    mats = report.matrices(single) if single else {}
     base_note = (
         "ratio of best wall time to meshcheck's (= 1.00; the floor's where meshcheck failed); "
         "✗ = a wrong answer"
     )
-    if single:
+    if o.single:
+        mats = report.matrices(o.single)
         heads, rows = mats["ratio"]
-        log(
-            f"\n== wall time, best of {args.repeat}: {base_note}\n" + report.text_table(heads, rows)
-        )
-        md += [
-            f"### Wall time (best of {args.repeat}), {base_note}",
-            "",
-            report.md_table(heads, rows),
-            "",
-        ]
+        title = f"wall time, best of {args.repeat}: {base_note}"
+        log(f"\n== {title}\n" + report.text_table(heads, rows))
+        md += [f"### Wall time (best of {args.repeat})", "", base_note + ".", ""]
+        md += [report.md_table(heads, rows), ""]
         heads, rows = mats["rss"]
         log("\n== peak RSS, MiB (largest of the runs)\n" + report.text_table(heads, rows))
         md += ["### Peak RSS (MiB)", "", report.md_table(heads, rows), ""]
-        heads, rows = report.detail_rows(single)
+        heads, rows = report.detail_rows(o.single)
         log("\n== details\n" + report.text_table(heads, rows))
         md += ["### Details", "", report.md_table(heads, rows), ""]
-    if profiles:
-        heads, rows = report.stage_rows(profiles)
+    if o.profiles:
+        heads, rows = report.stage_rows(o.profiles)
         log("\n== meshcheck stage profile (--timings)\n" + report.text_table(heads, rows))
         md += ["### meshcheck stage profile (`--timings`)", "", report.md_table(heads, rows), ""]
-    if batch_ms:
-        n = batch_files
-        heads, rows = report.batch_rows(batch_ms, batch_single, n)
+    if o.batch:
+        n = o.batch_files
+        heads, rows = report.batch_rows(o.batch, o.batch_single, n)
         title = f"batch of {n} small STLs (marginal = (batch - one file) / (files - 1))"
         log(f"\n== {title}\n" + report.text_table(heads, rows))
         md += [f"### {title[0].upper()}{title[1:]}", "", report.md_table(heads, rows), ""]
-    everything = [*single, *batch_ms, *batch_single.values()]
+    everything = [*o.single, *o.batch, *o.batch_single.values()]
     wrong = report.disagreement_lines(everything)
     log("\n== disagreements with the construction")
     log("\n".join(wrong) if wrong else "none")
@@ -284,44 +316,52 @@ def render(
     if fails:
         log("\n== failures\n" + "\n".join(fails))
     if args.write_docs:
-        write_docs(args, facts, vers, md, wrong, fails)
+        write_docs(o, md, wrong, fails)
     return {
-        "machine": facts,
-        "versions": vers,
+        "machine": o.facts,
+        "versions": o.versions,
         "args": {k: str(v) for k, v in vars(args).items()},
-        "single": [m.to_json() for m in single],
-        "stage_profiles": profiles,
-        "batch": [m.to_json() for m in batch_ms],
-        "batch_single_file": [m.to_json() for m in batch_single.values()],
+        "single": [m.to_json() for m in o.single],
+        "stage_profiles": o.profiles,
+        "batch": [m.to_json() for m in o.batch],
+        "batch_single_file": [m.to_json() for m in o.batch_single.values()],
     }
 
 
-def write_docs(args, facts, vers, md, wrong, fails) -> None:
+def write_docs(o: Outcome, md: list[str], wrong: list[str], fails: list[str]) -> None:
+    """docs/benchmarks.md: method, machine, versions, the tables, and what went wrong."""
     path = REPO / "docs" / "benchmarks.md"
     path.parent.mkdir(parents=True, exist_ok=True)
-    cmd = "python -m bench " + " ".join(a for a in sys.argv[1:] if a != "--write-docs")
-    machine = [f"- {k}: {v}" for k, v in facts.items()]
-    software = [f"- {k}: {v}" for k, v in vers.items()]
+    cmd = " ".join(["python -m bench", *(a for a in sys.argv[1:] if a != "--write-docs")])
     lines = [
         "# Benchmarks",
         "",
-        "Generated by `python -m bench --write-docs`; do not edit by hand, re-run instead.",
+        "Generated by `python -m bench --write-docs` (see `bench/`); re-run rather than edit.",
         "",
-        "Each tool runs as a fresh process on the same file; wall time is the whole process",
-        "(interpreter start, imports, load, analysis), peak RSS is the child's `ru_maxrss`.",
-        "Inputs are shuffled-face grid tori (genus 1: χ = 0, one component, closed) written by",
-        "`bench/meshes.py`, and a folder of small spheres and tori, some open and some two-body.",
-        "Files are in the page cache (warm), so reading costs memory bandwidth, not disk.",
+        "- Each tool runs as a fresh process on the same file, best of N runs interleaved",
+        "  round-robin. Wall time is the whole process: interpreter start, imports, load,",
+        "  analysis, exit. Peak RSS is the child's `ru_maxrss` read through a small",
+        "  intermediary (GNU time, or a `python -S` launcher), never the harness itself, whose",
+        "  own peak Linux would otherwise fold in (see `bench/measure.py`).",
+        "- Inputs are written by `bench/meshes.py` with numpy: grid tori with shuffled faces",
+        "  (genus 1, so χ = 0, one component, closed) as binary STL and binary little-endian",
+        "  PLY, and a folder of small (≤ 1k triangles) spheres and tori, some with holes and",
+        "  some with two bodies. Every answer is checked against that construction.",
+        "- Files sit in the page cache (warm): reading costs memory bandwidth, not disk.",
         "",
-        f"Command: `{cmd.strip()}`",
+        f"Command: `{cmd}`",
         "",
         "## Machine",
         "",
-        *machine,
+        *(f"- {k}: {v}" for k, v in o.facts.items()),
         "",
         "## Software",
         "",
-        *software,
+        *(f"- {k}: {v}" for k, v in o.versions.items()),
+        "",
+        "## Tools",
+        "",
+        *(f"- **{k}**: {v}" for k, v in o.tool_notes.items()),
         "",
         "## Results",
         "",

@@ -329,6 +329,29 @@ def available(tool: Tool, peer_python: str) -> tuple[bool, str]:
     return True, ""
 
 
+def meshcheck_cold_args(python: str, cwd: Path, timeout: float) -> tuple[str, ...]:
+    """Flags that make meshcheck analyse every time, as far as its `check --help` offers them.
+
+    A benchmark of analysis must not hit meshcheck's result cache (a warm hit only reads and
+    hashes), and its per-file worker timeout must not cut a big case short; both are policies
+    for users, not part of what we time.
+    """
+    res = subprocess.run(
+        [python, "-m", "meshcheck", "check", "--help"],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        check=False,
+    )
+    text = res.stdout if res.returncode == 0 else ""
+    out: list[str] = []
+    if re.search(r"--no-cache\b", text):
+        out.append("--no-cache")
+    if re.search(r"--timeout\b", text):
+        out += ["--timeout", f"{timeout:g}"]
+    return tuple(out)
+
+
 def versions(peer_python: str, python: str, cwd: Path) -> dict[str, str]:
     """Versions of the interpreters, the peer libraries, admesh and meshcheck."""
     out: dict[str, str] = {"harness python": sys.version.split()[0]}
