@@ -27,7 +27,7 @@ class Geometry:
     corner_angle: np.ndarray  # (F,3): interior angle at corner k, radians
     cross: np.ndarray  # (F,3) un-normalised face normals (right-hand rule), |cross| = 2·area
     signed_volume_terms: np.ndarray  # (F,) det(v0,v1,v2)/6 about the bbox centre
-    finite: bool
+    finite: bool  # coordinates finite and measures representable (no overflow or underflow)
 
 
 def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geometry:
@@ -55,6 +55,13 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
         dots = (-_dot(e0, e2), -_dot(e1, e0), -_dot(e2, e1))
         angles = np.stack([np.arctan2(twice_area, d) for d in dots], axis=1)
         volume_terms = _dot(p0, normal) / 6.0
+        extent = float((bbox_max - bbox_min).max()) if finite and points.size else 0.0
+        measurable = (
+            finite
+            and bool(np.isfinite(twice_area).all() and np.isfinite(lengths).all())
+            and bool(np.isfinite(volume_terms).all())
+            and (extent == 0.0 or extent >= 2.0**-500)  # squared edges would underflow
+        )
     return Geometry(
         bbox_min=bbox_min,
         bbox_max=bbox_max,
@@ -64,7 +71,7 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
         corner_angle=angles,
         cross=np.stack(normal, axis=1),
         signed_volume_terms=volume_terms,
-        finite=finite,
+        finite=measurable,
     )
 
 

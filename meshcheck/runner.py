@@ -166,7 +166,10 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     from meshcheck.weld import weld
 
     clock = _Clock(options.timings)
-    mesh = load(path, options.max_file_size) if data is None else load_bytes(path, data)
+    if data is None:
+        mesh = load(path, options.max_file_size, options.max_faces)
+    else:
+        mesh = load_bytes(path, data, options.max_faces)
     if mesh.faces.shape[0] > options.max_faces:
         raise MeshReadError(
             "MC008", f"{mesh.faces.shape[0]} triangles, above --max-faces {options.max_faces}"
@@ -190,6 +193,8 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     with np.errstate(all="ignore"):
         longest = geom.edge_length.max(axis=1) if tri.size else np.zeros(0)
         zero_area = 2 * geom.face_area <= options.zero_area_ratio * longest**2
+    if not geom.finite:
+        zero_area[:] = False
     clock.lap("geometry")
     file_stats = stats.compute(
         mesh, welded, topo, geom, int(degenerate.sum()), int(duplicate.size), zero_area

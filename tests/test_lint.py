@@ -10,7 +10,7 @@ import pytest
 
 from tests.conftest import ROOT
 
-PATHS = ["meshcheck", "tests", "scripts", "bench"]
+PATHS = ["meshcheck", "tests", "scripts", "bench", "fuzz"]
 
 
 def _ruff() -> list[str]:

@@ -21,4 +21,4 @@ Options:
 CODE = "MC012"
 NAME = "text-encoding"
 SEVERITY = "error"
-SUMMARY = "A text mesh saved as UTF-16/32."
+SUMMARY = "A text mesh saved as UTF-16/32, with or without a byte order mark."

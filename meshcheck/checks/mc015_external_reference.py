@@ -1,7 +1,7 @@
 """The file names other files (materials, textures) that meshcheck never opens.
 
 What it detects:
-    OBJ `mtllib` lines. The names are reported; the files are not read, so a mesh cannot make
+    OBJ `mtllib`/`maplib` lines. The names are reported; the files are not read, so a mesh cannot make
     meshcheck read `/dev/zero` or `../../etc/passwd`.
 
 Why it matters:

@@ -2,7 +2,8 @@
 
 What it detects:
     A binary STL longer than 84 + 50 × its declared triangle count (the extra bytes are not
-    read), and reader remarks about data past the declared content.
+    read); OFF tokens or PLY bytes/lines after the last declared face or element; ASCII STL
+    text after `endsolid`.
 
 Why it matters:
     Usually harmless padding, sometimes the sign that two files were concatenated or that the

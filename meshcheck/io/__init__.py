@@ -91,13 +91,13 @@ def read_bytes(path: str, max_file_size: int) -> bytes:
         if not stat.S_ISREG(mode):  # swapped between stat and open
             raise MeshReadError("MC009", f"{_kind(mode)}: only regular files are read")
         with os.fdopen(fd, "rb", closefd=False) as handle:
-            data = handle.read(max_file_size + 1)
+            data = handle.read(min(info.st_size, max_file_size) + 1)
     except OSError as error:
         raise MeshReadError("MC001", f"read failed: {error.strerror}") from None
     finally:
         os.close(fd)
-    if len(data) > max_file_size:
-        raise MeshReadError("MC008", f"file grew above --max-file-size {max_file_size} bytes")
+    if len(data) > info.st_size:
+        raise MeshReadError("MC001", "the file grew while it was being read")
     return data
 
 

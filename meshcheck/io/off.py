@@ -3,15 +3,19 @@
 The header counts are claims: before anything is allocated they are bounded by the tokens
 that follow (a vertex needs its coordinates, a face at least its size), so a 40-byte file
 declaring 10⁹ vertices is MC013 at once. Vertices are a fixed number of tokens each, so they
-are one reshape. Face records are `n i1 … in [colour]`: when every record is on its own line
-the line structure gives each record's length (vectorised); when records wrap, the stream is
-walked record by record (the one per-record loop, bounded by the tokens present). Tokens
-after the last declared face are trailing data (MC016), never silently dropped.
+are one reshape. Face records are `n i1 … in [colour]`. The common layout — one record per
+line, the same number of tokens on every vertex line and on every face line — is parsed in C
+(`np.loadtxt`) with no Python object per token; anything else takes the token path: when every
+record is on its own line the line structure gives each record's length (vectorised), when
+records wrap the stream is walked record by record (the one per-record loop, bounded by the
+tokens present). Both paths give the same mesh. Tokens after the last declared face are
+trailing data (MC016), never silently dropped.
 """
 
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -20,7 +24,10 @@ from meshcheck.io import refuse_faces
 from meshcheck.io.text import (
     Tokens,
     fan_triangulate,
+    fast_table,
     first_out_of_range,
+    first_token_at,
+    nonblank_lines,
     normalise_text,
     polygon_size_counts,
     shown,
@@ -38,7 +45,23 @@ _COUNT = re.compile(rb"^[+-]?[0-9]+$")
 def read_off(data: bytes, max_faces: int | None = None) -> Mesh:
     """Read OFF bytes into a Mesh."""
     text, notes = normalise_text(data, "off", comment=b"#")
-    tokens = tokenize(text)
+    mesh = _read_lines(text, notes, max_faces)
+    return mesh if mesh is not None else _read_tokens(text, notes, max_faces)
+
+
+@dataclass(frozen=True)
+class _Header:
+    nv: int
+    nf: int
+    per_vertex: int  # tokens per vertex record the keyword implies
+    colour: bool  # COFF: RGBA, or RGB when the tokens run short
+    pos: int  # token index after the three counts
+    line: int  # 1-based line of the counts
+    tokens: Tokens
+    notes: tuple[str, ...]
+
+
+def _header(tokens: Tokens, notes: tuple[str, ...]) -> _Header:
     if not tokens.words:
         raise MeshReadError("MC002", "the OFF file holds no data (only comments or whitespace)")
     glued = _GLUED.match(tokens.words[0])
@@ -81,22 +104,76 @@ def read_off(data: bytes, max_faces: int | None = None) -> Mesh:
         raise MeshReadError(
             "MC001", f"OFF header (line {int(line[pos]) + 1}): negative counts {nv} {nf}"
         )
-    header_line = int(line[pos]) + 1
-    pos += 3
+    return _Header(nv, nf, per_vertex, colour, pos + 3, int(line[pos]) + 1, tokens, notes)
+
+
+def _read_lines(text: bytes, notes: tuple[str, ...], max_faces: int | None) -> Mesh | None:
+    """The fast path: one record per line, same token count throughout (parsed in C).
+
+    None when the file is anything else; the token path then reads it or says what is wrong.
+    """
+    starts, ends = nonblank_lines(text)
+    if starts.size < 3:
+        return None
+    try:
+        head = _header(tokenize(text[: ends[2]]), notes)
+    except MeshReadError:
+        return None  # the token path gives the authoritative answer
+    tokens, nv, nf = head.tokens, head.nv, head.nf
+    last = head.pos - 1  # the edge count token
+    if (head.pos < len(tokens.words) and tokens.line[head.pos] == tokens.line[last]) or not (
+        nv and nf
+    ):
+        return None
+    first = int(np.searchsorted(starts, tokens.start[last], side="right"))  # next line
+    if first + nv + nf > starts.size:
+        return None
+    refuse_faces(nf, max_faces, "face records")
+    block = fast_table(text[starts[first] : ends[first + nv - 1]], np.float64, nv)
+    if block is None or block.shape[1] != head.per_vertex:
+        return None
+    face_at = first + nv
+    table = fast_table(text[starts[face_at] : ends[face_at + nf - 1]], np.int64, nf)
+    if table is None:
+        return None
+    n = int(table[0, 0])
+    if n < 0 or not (n + 1 <= table.shape[1] <= n + 5) or (table[:, 0] != n).any():
+        return None
+    flat = np.ascontiguousarray(table[:, 1 : n + 1]).reshape(-1)
+    sizes = np.full(nf, n, dtype=np.int64)
+    record, k = first_out_of_range(flat, nv, sizes)
+    if k >= 0:
+        line = text.count(b"\n", 0, int(starts[face_at + record])) + 1
+        _out_of_range(record, line, int(flat[k]), nv)
+    trailing, rest = 0, face_at + nf
+    notes = head.notes
+    if rest < starts.size:
+        at = first_token_at(text, int(starts[rest]), int(ends[rest]))
+        trailing = len(text) - at
+        notes = (*notes, _trailing_note(trailing, text.count(b"\n", 0, at) + 1))
+    vertices = np.ascontiguousarray(block[:, :3])
+    return _mesh(vertices, sizes, flat, nv, nf, trailing, notes)
+
+
+def _read_tokens(text: bytes, notes: tuple[str, ...], max_faces: int | None) -> Mesh:
+    """Any layout: the whole text as one token stream (records may wrap lines)."""
+    head = _header(tokenize(text), notes)
+    tokens, nv, nf, pos, per_vertex = head.tokens, head.nv, head.nf, head.pos, head.per_vertex
+    words, line = tokens.words, tokens.line
     remaining = len(words) - pos
-    if nv * per_vertex > remaining and colour:
+    if nv * per_vertex > remaining and head.colour:
         per_vertex -= 1  # COFF with RGB instead of RGBA
     if nv * per_vertex > remaining:
         raise MeshReadError(
             "MC013",
-            f"truncated: the OFF header (line {header_line}) declares {nv} vertices, the file "
+            f"truncated: the OFF header (line {head.line}) declares {nv} vertices, the file "
             f"holds {remaining // per_vertex}",
         )
     vertex_end = pos + nv * per_vertex
     if nf > len(words) - vertex_end:  # every face record has at least its size token
         raise MeshReadError(
             "MC013",
-            f"truncated: the OFF header (line {header_line}) declares {nf} faces, the file "
+            f"truncated: the OFF header (line {head.line}) declares {nf} faces, the file "
             f"holds at most {len(words) - vertex_end} more records",
         )
     refuse_faces(nf, max_faces, "face records")
@@ -106,21 +183,30 @@ def read_off(data: bytes, max_faces: int | None = None) -> Mesh:
     sizes, flat, record_start, used = _read_faces(tokens, vertex_end, nf)
     record, k = first_out_of_range(flat, nv, sizes)
     if k >= 0:
-        raise MeshReadError(
-            "MC003",
-            f"face {record} (line {int(line[record_start[record]]) + 1}): vertex index "
-            f"{int(flat[k])} is out of range (the file has {nv} vertices, 0..{nv - 1})",
-        )
-    faces, face_source = fan_triangulate(sizes, flat)
-    short = np.flatnonzero(sizes < 3)
+        _out_of_range(record, int(line[record_start[record]]) + 1, int(flat[k]), nv)
     trailing = 0
+    notes = head.notes
     if used < len(words):
         trailing = tokens.size - int(tokens.start[used])
-        notes = (
-            *notes,
-            f"{len(words) - used} tokens ({trailing} bytes) after the last declared face "
-            f"(from line {int(line[used]) + 1}) not read",
-        )
+        notes = (*notes, _trailing_note(trailing, int(line[used]) + 1))
+    return _mesh(vertices, sizes, flat, nv, nf, trailing, notes)
+
+
+def _out_of_range(record: int, line: int, index: int, nv: int) -> None:
+    raise MeshReadError(
+        "MC003",
+        f"face {record} (line {line}): vertex index {index} is out of range "
+        f"(the file has {nv} vertices, 0..{nv - 1})",
+    )
+
+
+def _trailing_note(trailing: int, line: int) -> str:
+    return f"{trailing} bytes after the last declared face (from line {line}) not read"
+
+
+def _mesh(vertices, sizes, flat, nv: int, nf: int, trailing: int, notes) -> Mesh:
+    faces, face_source = fan_triangulate(sizes, flat)
+    short = np.flatnonzero(sizes < 3)
     source = SourceFacts(
         format="off",
         encoding="ascii",

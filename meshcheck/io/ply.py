@@ -7,8 +7,9 @@ what the remaining body can hold (count × smallest record size, or lines for as
 anything is allocated, and every element is accounted for, so bytes or lines after the last
 one are reported as trailing data (MC016). Binary elements of fixed-size records are one
 `np.frombuffer`; a face element whose lists all have the same length is one structured read
-too. Mixed polygon sizes in a binary file need one sequential walk over the record offsets
-(the only per-record loop, and only then).
+too; ascii vertex and uniform face blocks are parsed in C (`np.loadtxt`), other ascii layouts
+by one token pass. Mixed polygon sizes in a binary file need one sequential walk over the
+record offsets (the only per-record loop, and only then).
 """
 
 from __future__ import annotations
@@ -22,9 +23,13 @@ from meshcheck.errors import MeshReadError
 from meshcheck.io import DEVIATION, refuse_faces
 from meshcheck.io.text import (
     fan_triangulate,
+    fast_table,
     first_out_of_range,
+    first_token_at,
+    nonblank_lines,
     normalise_text,
     polygon_size_counts,
+    quiet_nans,
     shown,
     to_float,
     to_int,
@@ -66,7 +71,11 @@ def read_ply(data: bytes, max_faces: int | None = None) -> Mesh:
     encoding, elements, body_offset, notes = _parse_header(data)
     face_el = _find(elements, "face")
     if face_el is not None:
-        refuse_faces(face_el.count, max_faces, "face records")
+        # a count the remaining bytes cannot hold is a truncation (MC013), reported by the body
+        # readers below; only a count the file could really hold meets --max-faces here
+        smallest = 2 if encoding == "ascii" else 1  # "0\n", or a one-byte list count
+        if face_el.count * smallest <= len(data) - body_offset:
+            refuse_faces(face_el.count, max_faces, "face records")
     order = _FORMATS[encoding]
     body = memoryview(data)[body_offset:]
     if order:
@@ -124,9 +133,10 @@ def _header_end(data: bytes) -> tuple[bytes, int | None]:
     if first is None:
         raise MeshReadError("MC001", f"not a PLY file: the first line is {shown(data[:20])}")
     eol = first.group(1)
-    end = re.search(re.escape(eol) + rb"end_header[ \t]*" + re.escape(eol), data)
+    blanks = rb"[ \t\r]*" if eol == b"\n" else rb"[ \t]*"  # a stray CR before an LF is a blank
+    end = re.search(re.escape(eol) + rb"end_header" + blanks + re.escape(eol), data)
     if end is None:
-        tail = re.search(re.escape(eol) + rb"end_header[ \t]*$", data)  # header-only file
+        tail = re.search(re.escape(eol) + rb"end_header" + blanks + rb"\Z", data)  # header only
         return eol, len(data) if tail else None
     return eol, end.end()
 
@@ -276,9 +286,10 @@ def _read_binary(body: memoryview, elements: tuple[_Element, ...], order: str) -
 
 def _xyz(records: np.ndarray) -> np.ndarray:
     vertices = np.empty((records.shape[0], 3), dtype=np.float64)
-    for axis, name in enumerate("xyz"):
-        vertices[:, axis] = records[name]
-    return vertices
+    with np.errstate(invalid="ignore"):  # a signalling NaN stays a NaN (MC004), no warning
+        for axis, name in enumerate("xyz"):
+            vertices[:, axis] = records[name]
+    return quiet_nans(vertices)
 
 
 def _binary_lists(
@@ -306,7 +317,7 @@ def _binary_lists(
         if same:
             index_prop = _index_position(props)
             if index_prop is None:
-                return _no_lists(), element.count * uniform.itemsize
+                return *_no_lists(), element.count * uniform.itemsize
             n = first_counts[index_prop]
             flat = (
                 records[f"l_{index_prop}"].astype(np.int64).reshape(-1)
@@ -431,6 +442,9 @@ def _walk_lists(
 def _read_ascii(body: bytes, elements: tuple[_Element, ...], header_lines: int) -> tuple[dict, int]:
     """One record per non-empty line; every element's lines are counted, the geometry parsed."""
     text, _ = normalise_text(body, "ply")
+    fast = _ascii_lines(text, elements)
+    if fast is not None:
+        return fast
     tokens = tokenize(text)
     per_line = np.bincount(tokens.line, minlength=tokens.n_lines)
     record_lines = np.flatnonzero(per_line)
@@ -460,6 +474,48 @@ def _read_ascii(body: bytes, elements: tuple[_Element, ...], header_lines: int) 
     trailing = 0
     if cursor < record_lines.size:
         trailing = tokens.size - int(tokens.start[record_first[cursor]])
+    return out, trailing
+
+
+def _ascii_lines(text: bytes, elements: tuple[_Element, ...]) -> tuple[dict, int] | None:
+    """The fast path: vertex lines of scalars and face lines of one uniform index list, each
+    block parsed in C. None for anything else (the token path then reads it or says why not).
+    """
+    starts, ends = nonblank_lines(text)
+    if sum(e.count for e in elements if e.properties) > starts.size:
+        return None
+    out: dict = {}
+    cursor = 0
+    for element in elements:
+        if not element.properties:
+            continue
+        first, cursor = cursor, cursor + element.count
+        if element.name not in ("vertex", "face"):
+            continue
+        if not element.count:
+            return None
+        block = text[starts[first] : ends[cursor - 1]]
+        props = element.properties
+        if element.name == "vertex":
+            table = fast_table(block, np.float64, element.count)
+            if table is None or table.shape[1] != len(props) or any(p.count_type for p in props):
+                return None
+            names = [p.name for p in props]
+            out["vertex"] = np.ascontiguousarray(table[:, [names.index(a) for a in "xyz"]])
+        else:
+            if len(props) != 1:
+                return None
+            table = fast_table(block, np.int64, element.count)
+            if table is None:
+                return None
+            n = int(table[0, 0])
+            if n < 0 or table.shape[1] != n + 1 or (table[:, 0] != n).any():
+                return None
+            flat = np.ascontiguousarray(table[:, 1:]).reshape(-1)
+            out["face"] = (np.full(element.count, n, dtype=np.int64), flat)
+    trailing = 0
+    if cursor < starts.size:
+        trailing = len(text) - first_token_at(text, int(starts[cursor]), int(ends[cursor]))
     return out, trailing
 
 

@@ -17,14 +17,19 @@ import numpy as np
 
 from meshcheck.errors import MeshReadError
 from meshcheck.io import DEVIATION, refuse_faces
-from meshcheck.io.text import normalise_text, shown, to_float, tokenize, wide_encoding
+from meshcheck.io.text import (
+    normalise_text,
+    quiet_nans,
+    shown,
+    to_float,
+    tokenize,
+    wide_encoding,
+)
 from meshcheck.mesh import Mesh, SourceFacts
 
 _RECORD = np.dtype(
     [("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")]
 )  # 50 bytes per triangle
-_TEXT_BYTES = np.ones(256, dtype=bool)
-_TEXT_BYTES[[*range(9), *range(14, 32), 127]] = False  # control bytes never in ASCII STL
 
 
 def read_stl(data: bytes, max_faces: int | None = None) -> Mesh:
@@ -71,7 +76,7 @@ def _looks_ascii(data: bytes) -> bool:
     head = data[:4096]
     if head.lstrip()[:5].lower() != b"solid":
         return False
-    if not _TEXT_BYTES[np.frombuffer(head, dtype=np.uint8)].all():
+    if b"\x00" in head:  # binary floats and counts are full of NUL bytes; text never is
         return False
     lowered = head.lower()
     return b"facet" in lowered or b"endsolid" in lowered or len(data) < 84
@@ -79,7 +84,9 @@ def _looks_ascii(data: bytes) -> bool:
 
 def _read_binary(data: bytes, declared: int, count: int, trailing: int) -> Mesh:
     records = np.frombuffer(data, dtype=_RECORD, count=count, offset=84)
-    vertices = records["corners"].reshape(-1, 3).astype(np.float64)
+    with np.errstate(invalid="ignore"):  # a signalling NaN stays a NaN (MC004), no warning
+        vertices = quiet_nans(records["corners"].reshape(-1, 3).astype(np.float64))
+        normals = quiet_nans(records["normal"].astype(np.float64))
     faces = np.arange(3 * count, dtype=np.int64).reshape(count, 3)
     notes: list[str] = []
     if declared != count and trailing == 0:
@@ -104,7 +111,7 @@ def _read_binary(data: bytes, declared: int, count: int, trailing: int) -> Mesh:
         vertices=vertices,
         faces=faces,
         source=source,
-        stored_normals=records["normal"].astype(np.float64),
+        stored_normals=normals,
     )
 
 
@@ -177,7 +184,8 @@ def _read_ascii(data: bytes, max_faces: int | None) -> Mesh:
         if after.size and not is_solid[after[0]]:
             trailing = tokens.size - int(tokens.start[after[0]])
             extra.append(f"{trailing} bytes after 'endsolid' ({at_line(int(after[0]))}) not read")
-    bad_line = _misplaced(short, named, kind, facets)
+    stop = int(after[0]) if trailing else n  # trailing tokens are data, not syntax errors
+    bad_line = _misplaced(short, named, kind, stop)
     if bad_line is not None:
         raise MeshReadError(
             "MC001", f"ASCII STL {at_line(bad_line)}: {shown(words[bad_line])} is not STL syntax"
@@ -200,13 +208,14 @@ def _lines(tokens, positions: np.ndarray):
     return lambda k: f"line {int(tokens.line[positions[k]]) + 1}"
 
 
-def _misplaced(short: np.ndarray, named: np.ndarray, kind: dict, facets: np.ndarray) -> int | None:
-    """The first token that is neither a keyword, a number after vertex/normal, nor a name."""
+def _misplaced(short: np.ndarray, named: np.ndarray, kind: dict, stop: int) -> int | None:
+    """The first token before `stop` that is not a keyword, a number after vertex/normal or
+    a solid name."""
     allowed = named.copy()
     for key in (*_KEYWORDS, b"outer", b"loop"):
         allowed[kind[key] if key in kind else np.flatnonzero(short == key)] = True
     for key in (b"vertex", b"normal"):
         at = (kind[key][:, None] + np.arange(1, 4)).ravel()
         allowed[at[at < short.size]] = True
-    bad = np.flatnonzero(~allowed)
+    bad = np.flatnonzero(~allowed[:stop])
     return int(bad[0]) if bad.size else None

@@ -23,6 +23,7 @@ _WHITESPACE = np.zeros(256, dtype=bool)
 _WHITESPACE[[9, 10, 11, 12, 13, 32]] = True  # exactly the set bytes.split() splits on
 _CONTINUATION = re.compile(rb"\\[ \t]*\n")
 _INTEGER = re.compile(rb"^[+-]?[0-9]+$")
+_CONTROL = re.compile(rb"[\x00-\x08\x0e-\x1f\x7f]")
 _BOMS = (
     (b"\xff\xfe\x00\x00", "UTF-32 LE"),
     (b"\x00\x00\xfe\xff", "UTF-32 BE"),
@@ -206,6 +207,26 @@ def _first_bad(words: list[bytes], kind: type) -> tuple[int, bytes]:
     return 0, b"?"
 
 
+def nonblank_lines(text: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """Byte offsets (start, end before the newline) of the lines that hold a token."""
+    raw = np.frombuffer(text, dtype=np.uint8)
+    newline = np.flatnonzero(raw == 10)
+    starts = np.concatenate(([0], newline + 1))
+    ends = np.append(newline, raw.size)
+    keep = starts < ends
+    starts, ends = starts[keep], ends[keep]
+    if not starts.size:
+        return starts, ends
+    has_token = np.logical_or.reduceat(~_WHITESPACE[raw], starts)
+    return starts[has_token], ends[has_token]
+
+
+def first_token_at(text: bytes, start: int, end: int) -> int:
+    """Offset of the first token of the line text[start:end] (it holds one)."""
+    line = text[start:end]
+    return start + len(line) - len(line.lstrip())
+
+
 def fast_table(
     text: bytes, dtype: type, rows: int, usecols: tuple[int, ...] | None = None
 ) -> np.ndarray | None:
@@ -216,8 +237,8 @@ def fast_table(
     takes its token path, which accepts the same numbers and reports exactly what is wrong
     and where.
     """
-    if rows == 0:
-        return None
+    if rows == 0 or not text.isascii() or _CONTROL.search(text):
+        return None  # np.loadtxt splits on str whitespace (NBSP, \x1c…): only plain ASCII
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # "input contained no data" and the like
@@ -227,6 +248,18 @@ def fast_table(
     except (ValueError, OverflowError, IndexError, TypeError):
         return None
     return table if table.shape[0] == rows else None
+
+
+def quiet_nans(values: np.ndarray) -> np.ndarray:
+    """Replace signalling NaNs (binary files may hold any bit pattern) by the quiet NaN, in place.
+
+    A signalling NaN raises "invalid value" in every later arithmetic step; as a quiet NaN it
+    is what it means, a coordinate that is not a number (MC004).
+    """
+    nan = np.isnan(values)
+    if nan.any():
+        values[nan] = np.nan
+    return values
 
 
 def fan_triangulate(sizes: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
