@@ -1,8 +1,8 @@
 """The file names other files (materials, textures) that meshcheck never opens.
 
 What it detects:
-    OBJ `mtllib`/`maplib` lines. The names are reported; the files are not read, so a mesh cannot make
-    meshcheck read `/dev/zero` or `../../etc/passwd`.
+    OBJ `mtllib`/`maplib` lines. The names are reported; the files are not read, so a mesh
+    cannot make meshcheck read `/dev/zero` or `../../etc/passwd`.
 
 Why it matters:
     A model that depends on side files travels incomplete when only the mesh is copied; for
