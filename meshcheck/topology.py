@@ -148,13 +148,17 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
 
     # orientation double cover: node f = face kept, node f+F = face flipped
     f1, f2 = h1 // 3, h2 // 3
-    other = np.where(same_way, f2 + n_faces, f2)
-    other_flipped = np.where(same_way, f2, f2 + n_faces)
-    _, cover = _components(
-        2 * n_faces,
-        np.concatenate([f1, f1 + n_faces]),
-        np.concatenate([other, other_flipped]),
-    )
+    if same_way.any():
+        other = np.where(same_way, f2 + n_faces, f2)
+        other_flipped = np.where(same_way, f2, f2 + n_faces)
+        _, cover = _components(
+            2 * n_faces,
+            np.concatenate([f1, f1 + n_faces]),
+            np.concatenate([other, other_flipped]),
+        )
+    else:  # consistent winding: the cover is two copies of the face graph, label one
+        n_patch, labels = _components(n_faces, f1, f2)
+        cover = np.concatenate([labels, labels + n_patch])
     kept, flipped = cover[:n_faces], cover[n_faces:]
     face_in_nonorientable = kept == flipped
     patch_raw = np.minimum(kept, flipped)
@@ -230,6 +234,33 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     )
 
 
+def _rotation_fans(
+    n: int, h1: np.ndarray, h2: np.ndarray, next_corner, largest_fan: int
+) -> np.ndarray | None:
+    """Fan labels by pointer doubling, for consistently wound meshes (else None).
+
+    With consistent winding, the corner after corner c around its vertex is the corner that
+    ends the partner half-edge of c: a permutation whose cycles are closed fans and whose
+    paths (ending where the outgoing edge is a boundary or non-manifold) are open fans.
+    Doubling the successor k times, with 2^k above the largest fan, labels a cycle by its
+    smallest corner and a path by its end, with a few whole-array gathers and no graph.
+    """
+    corners = np.arange(n, dtype=np.int64)
+    partner = np.full(n, -1, dtype=np.int64)
+    partner[h1] = h2
+    partner[h2] = h1
+    succ = np.where(partner >= 0, next_corner(np.maximum(partner, 0)), corners)
+    terminal = succ == corners
+    steps = max(1, int(np.ceil(np.log2(max(2, largest_fan)))))
+    if steps > 14:  # a fan of more than 16k faces: the graph library is cheaper
+        return None
+    label = corners.copy()
+    for _ in range(steps):
+        np.minimum(label, label[succ], out=label)
+        succ = succ[succ]
+    return np.where(terminal[succ], succ, label)
+
+
 def _fans_and_loops(
     faces: np.ndarray,
     src: np.ndarray,
@@ -253,11 +284,18 @@ def _fans_and_loops(
 
     manifold = starts[edge_count == 2]
     h1, h2 = order[manifold], order[manifold + 1]
-    a = np.concatenate([h1, next_corner(h1)])
-    b = np.concatenate(
-        [np.where(same_way, h2, next_corner(h2)), np.where(same_way, next_corner(h2), h2)]
-    )
-    n_fans, fan_label = _components(src.size, a, b)
+    fan_label = None
+    if src.size and not same_way.any():
+        largest = int(np.bincount(src).max())  # corners at one vertex bound any fan's length
+        fan_label = _rotation_fans(src.size, h1, h2, next_corner, largest)
+    if fan_label is None:
+        a = np.concatenate([h1, next_corner(h1)])
+        b = np.concatenate(
+            [np.where(same_way, h2, next_corner(h2)), np.where(same_way, next_corner(h2), h2)]
+        )
+        n_fans, fan_label = _components(src.size, a, b)
+    else:
+        fan_label, n_fans = _dense_labels(fan_label, src.size)
     fan_vertex = np.zeros(n_fans, dtype=np.int64)
     fan_vertex[fan_label] = src
     fan_of_corner = fan_label

@@ -68,7 +68,7 @@ def damaged_surface(draw):
     faces = faces[rng.permutation(len(faces))].copy()
     verts = list(verts)
     for _ in range(draw(st.integers(0, 4))):
-        kind = draw(st.sampled_from(["delete", "flip", "duplicate", "split", "extra"]))
+        kind = draw(st.sampled_from(["delete", "flip", "duplicate", "split", "extra", "pinch"]))
         if len(faces) == 0:
             break
         k = int(rng.integers(len(faces)))
@@ -83,6 +83,9 @@ def damaged_surface(draw):
             corner = int(rng.integers(3))
             verts.append(np.array(verts[faces[k][corner]]) + 1e-3)
             faces[k][corner] = len(verts) - 1
+        elif kind == "pinch":  # identify two vertices: pinches, fins or degenerate faces
+            a, b = (int(x) for x in rng.integers(len(verts), size=2))
+            faces[faces == b] = a
         else:  # an unused vertex
             verts.append(np.array([9.0, 9.0, 9.0]))
     return np.array(verts), faces
