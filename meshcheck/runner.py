@@ -191,7 +191,8 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     geom = geometry.measure(mesh.vertices[file_vertex], tri, used)
     duplicate = _duplicate_faces(tri, welded.n_welded)
     with np.errstate(all="ignore"):
-        longest = geom.edge_length.max(axis=1) if tri.size else np.zeros(0)
+        lengths = geom.edge_length
+        longest = np.maximum(np.maximum(lengths[:, 0], lengths[:, 1]), lengths[:, 2])
         zero_area = 2 * geom.face_area <= options.zero_area_ratio * longest**2
     if not geom.finite:
         zero_area[:] = False

@@ -32,7 +32,10 @@ SUMMARY = "Vertices have NaN or infinite coordinates."
 def run(ctx) -> Iterator[Diagnostic]:
     import numpy as np
 
-    bad = np.flatnonzero(~np.isfinite(ctx.mesh.vertices).all(axis=1))
+    finite = np.isfinite(ctx.mesh.vertices)
+    if finite.all():
+        return
+    bad = np.flatnonzero(~finite.all(axis=1))
     if bad.size:
         sample = tuple(int(i) for i in bad[: ctx.options.sample_size])
         yield Diagnostic(

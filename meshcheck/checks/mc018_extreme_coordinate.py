@@ -46,7 +46,15 @@ def run(ctx) -> Iterator[Diagnostic]:
         return
     precision = ctx.mesh.source.float_precision
     tiny = float(np.finfo(np.float32 if precision == "float32" else np.float64).tiny)
-    magnitude = np.abs(np.where(np.isfinite(vertices), vertices, 0.0))
+    magnitude = np.abs(vertices)
+    finite_mask = np.isfinite(magnitude)
+    finite = magnitude.reshape(-1) if finite_mask.all() else magnitude[finite_mask]
+    if not finite.size:
+        return
+    smallest = np.where(finite > 0, finite, np.inf).min()
+    if finite.max() < HUGE and smallest >= tiny:
+        return  # the common case: one pass, nothing to report
+    magnitude = np.where(np.isfinite(magnitude), magnitude, 0.0)
     huge = np.flatnonzero((magnitude >= HUGE).any(axis=1))
     if huge.size:
         null = [k for k in ("area", "volume") if ctx.stats.get(k) is None]

@@ -35,15 +35,15 @@ FIXABLE = "weld-tolerance"
 
 
 def run(ctx) -> Iterator[Diagnostic]:
-    import numpy as np
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
     topo, geom = ctx.topo, ctx.geom
     boundary = topo.edge_count == 1
     if not boundary.any() or not geom.finite or not geom.diagonal > 0:
         return
+    import numpy as np
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree  # imported only when there is a boundary to search
+
     distance = ctx.options.crack_tolerance * geom.diagonal
     ends = np.unique(topo.edges[boundary].reshape(-1))
     welded_points = _welded_points(ctx)

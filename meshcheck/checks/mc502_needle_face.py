@@ -35,9 +35,9 @@ def run(ctx) -> Iterator[Diagnostic]:
 
     if not ctx.geom.finite or ctx.topo.n_faces == 0:
         return
-    lengths = ctx.geom.edge_length
+    a, b, c = (ctx.geom.edge_length[:, k] for k in range(3))
     with np.errstate(all="ignore"):
-        ratio = lengths.min(axis=1) / lengths.max(axis=1)
+        ratio = np.minimum(np.minimum(a, b), c) / np.maximum(np.maximum(a, b), c)
     needles = np.flatnonzero((ratio < ctx.options.needle_ratio) & ~ctx.zero_area)
     if needles.size:
         yield Diagnostic(
