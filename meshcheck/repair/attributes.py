@@ -15,16 +15,12 @@ import re
 
 import numpy as np
 
+from meshcheck.io.ply import _TYPES as PLY_SCALAR_TYPES
 from meshcheck.io.text import fan_triangulate, normalise_text, strip_comments
 from meshcheck.mesh import Mesh
 from meshcheck.repair.state import Extras, MeshState
 
-_PLY_TYPES = {
-    "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
-    "short": "i2", "int16": "i2", "ushort": "u2", "uint16": "u2",
-    "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
-    "float": "f4", "float32": "f4", "double": "f8", "float64": "f8",
-}  # fmt: skip
+_PLY_TYPES = PLY_SCALAR_TYPES  # the reader's table: one definition of the PLY type names
 _OBJ_STATE = (b"o", b"g", b"usemtl", b"s")
 _OBJ_IGNORED = (b"vt", b"vn", b"v", b"f", b"mtllib", *_OBJ_STATE)
 
