@@ -38,7 +38,7 @@ from meshcheck.io.text import (
 )
 from meshcheck.mesh import Mesh, SourceFacts
 
-_TYPES = {
+SCALAR_TYPES = {
     "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
     "short": "i2", "int16": "i2", "ushort": "u2", "uint16": "u2",
     "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
@@ -210,14 +210,14 @@ def _parse_header(data: bytes) -> tuple[str, tuple[_Element, ...], int, tuple[st
 
 def _parse_property(words: list[str], number: int, line: str) -> _Property:
     if len(words) == 5 and words[1] == "list":
-        count_type, item_type = _TYPES.get(words[2]), _TYPES.get(words[3])
+        count_type, item_type = SCALAR_TYPES.get(words[2]), SCALAR_TYPES.get(words[3])
         if count_type is None or item_type is None or count_type[0] == "f":
             raise MeshReadError(
                 "MC007", f"PLY header line {number}: bad list types {shown(line.encode())}"
             )
         return _Property(words[4], item_type, count_type)
-    if len(words) == 3 and words[1] in _TYPES:
-        return _Property(words[2], _TYPES[words[1]])
+    if len(words) == 3 and words[1] in SCALAR_TYPES:
+        return _Property(words[2], SCALAR_TYPES[words[1]])
     raise MeshReadError(
         "MC007", f"PLY header line {number}: unknown property type {shown(line.encode())}"
     )

@@ -15,7 +15,7 @@ import re
 
 import numpy as np
 
-from meshcheck.io.ply import _TYPES as PLY_SCALAR_TYPES
+from meshcheck.io.ply import SCALAR_TYPES as PLY_SCALAR_TYPES
 from meshcheck.io.text import fan_triangulate, normalise_text, strip_comments
 from meshcheck.mesh import Mesh
 from meshcheck.repair.state import Extras, MeshState
