@@ -13,8 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 
 @dataclass(frozen=True)
@@ -68,9 +66,30 @@ class Topology:
 
 
 def _components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
-    graph = coo_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(n, n)).tocsr()
-    count, labels = connected_components(graph, directed=False)
-    return int(count), labels.astype(np.int64)
+    """Connected components of the undirected graph with edges (a[i], b[i]) over n nodes.
+
+    Hook-and-shortcut in whole arrays (after Shiloach–Vishkin): every root joined by an edge
+    to a smaller root is hooked under the smallest such root, then every pointer jumps to its
+    root; edges inside one tree drop out. A few rounds for mesh graphs, no graph library (and
+    no scipy import, which would cost more than the work on small meshes).
+    """
+    parent = np.arange(n, dtype=np.int64)
+    a = np.asarray(a, dtype=np.int64)
+    b = np.asarray(b, dtype=np.int64)
+    while a.size:
+        ra, rb = parent[a], parent[b]
+        apart = ra != rb
+        if not apart.any():
+            break
+        a, b, ra, rb = a[apart], b[apart], ra[apart], rb[apart]
+        np.minimum.at(parent, np.maximum(ra, rb), np.minimum(ra, rb))
+        while True:  # pointer jumping until every node points at its root
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+    labels, count = _dense_labels(parent, n)
+    return count, labels
 
 
 def _first_use_order(labels: np.ndarray, count: int) -> np.ndarray:

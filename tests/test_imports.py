@@ -34,3 +34,11 @@ def test_check_does_not_import_repair_engines_or_trimesh() -> None:
     names = imported_modules("check", str(FIXTURES / "torus.obj"), str(FIXTURES / "cube.off"))
     assert "numpy" in names
     assert not {"pymeshlab", "manifold3d", "trimesh"} & names
+
+
+def test_a_closed_mesh_is_checked_without_scipy() -> None:
+    """scipy is for the k-d tree of hairline cracks and tolerance welds only."""
+    names = imported_modules("check", "--no-cache", str(FIXTURES / "torus.obj"))
+    assert "numpy" in names and "scipy" not in names
+    names = imported_modules("check", "--no-cache", str(FIXTURES / "open_box.obj"))
+    assert "scipy.spatial" in names  # a boundary: the crack search runs
