@@ -130,14 +130,31 @@ def _vertices_per_component(
 
 
 def _sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """argsort of int64 keys; packs the position into the low bits when that fits (faster)."""
+    """Sorted non-negative int64 keys and the permutation that sorts them.
+
+    `np.sort` of a key with the position packed into its low bits is several times faster
+    than `argsort`. When key and position do not fit in 63 bits together, two such sorts make
+    a least-significant-digit radix sort: by the key's low half, then stably by its high half.
+    """
     n = keys.size
-    top = int(keys.max()) if n else 0
-    if n and top < (np.iinfo(np.int64).max // max(n, 1)) - 1:
-        packed = np.sort(keys * n + np.arange(n, dtype=np.int64))
-        return packed // n, packed % n
-    order = np.argsort(keys, kind="stable")
-    return keys[order], order
+    if n == 0:
+        return keys, np.zeros(0, dtype=np.int64)
+    index_bits = max(1, (n - 1).bit_length())
+    key_bits = max(1, int(keys.max()).bit_length())
+    positions = np.arange(n, dtype=np.int64)
+    if key_bits + index_bits <= 63:
+        packed = np.sort((keys << index_bits) | positions)
+        return packed >> index_bits, packed & ((1 << index_bits) - 1)
+    digit = (key_bits + 1) // 2
+    if digit + index_bits > 63:  # beyond any mesh we can hold in memory; keep it correct
+        order = np.argsort(keys, kind="stable")
+        return keys[order], order
+    mask = (1 << index_bits) - 1
+    low = np.sort(((keys & ((1 << digit) - 1)) << index_bits) | positions)
+    order = low & mask
+    high = np.sort(((np.take(keys, order) >> digit) << index_bits) | positions)
+    order = np.take(order, high & mask)
+    return np.take(keys, order), order
 
 
 def build(faces: np.ndarray, n_vertices: int) -> Topology:
