@@ -312,9 +312,8 @@ def _printable(text: str) -> str:
 
 
 def _run(files, options, config, jobs, timeout, max_memory, cache_dir, quiet, scheduler):
-    """One file in this process; several on supervised workers, with a progress bar on a TTY."""
+    """Files on supervised workers (even one: --timeout and crash isolation hold for it too)."""
     from meshcheck.batch import default_jobs, run_batch
-    from meshcheck.runner import check_path
 
     if scheduler:
         from meshcheck.executors import ExecutorError, run_dask
@@ -325,8 +324,8 @@ def _run(files, options, config, jobs, timeout, max_memory, cache_dir, quiet, sc
             )
         except ExecutorError as error:
             raise click.UsageError(str(error)) from None
-    if len(files) == 1 and timeout is None:
-        return [check_path(files[0], config.options_for(files[0], options), cache_dir=cache_dir)]
+    if not files:
+        return []
     show = sys.stderr.isatty() and not quiet and len(files) > 1
     bar = None
     if show:
