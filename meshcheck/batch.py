@@ -22,6 +22,14 @@ from typing import Any
 from meshcheck.options import CheckOptions
 
 
+class Interrupted(Exception):
+    """Ctrl-C during a batch: the workers are stopped; `reports` holds what had finished."""
+
+    def __init__(self, reports: list[Any]) -> None:
+        super().__init__("interrupted")
+        self.reports = reports
+
+
 @dataclass
 class _Worker:
     process: Any
@@ -67,6 +75,7 @@ def run_batch(
     memory_limit: int = 0,
     cache_dir: str | None = None,
     progress: Callable[[Any], None] | None = None,
+    on_result: Callable[[int, Any], None] | None = None,
 ) -> list[Any]:
     """Analyse `paths` on `jobs` workers; returns FileReports in input order."""
     from meshcheck.runner import error_report
@@ -97,6 +106,8 @@ def run_batch(
         results[index] = report
         if progress:
             progress(report)
+        if on_result:
+            on_result(index, report)
 
     def replace_worker(worker: _Worker) -> None:
         worker.process.kill()
@@ -140,6 +151,8 @@ def run_batch(
                     message = f"timed out after {timeout:g} s (the worker was stopped)"
                     finish(index, error_report(path, "MC010", message))
                     replace_worker(worker)
+    except KeyboardInterrupt:
+        raise Interrupted([r for r in results if r is not None]) from None
     finally:
         for worker in workers:
             with contextlib.suppress(OSError, ValueError):

@@ -258,11 +258,13 @@ def check(
         exclude=tuple(exclude) or conf.get("exclude", ()),
         follow_symlinks=follow_symlinks,
     )
-    files = list(
-        discover(
-            paths,
-            selection,
-            warn=lambda m: click.echo(f"meshcheck: warning: {_printable(m)}", err=True),
+    files = sorted(  # one record per path, in report order (so jsonl can stream in it)
+        set(
+            discover(
+                paths,
+                selection,
+                warn=lambda m: click.echo(f"meshcheck: warning: {_printable(m)}", err=True),
+            )
         )
     )
     if cache_dir is None and not no_cache:
@@ -271,32 +273,48 @@ def check(
         cache_dir = default_dir()
     if executor == "dask" and not scheduler:
         raise click.UsageError("--executor dask needs --scheduler ADDRESS")
-    reports = _run(
-        files,
-        options,
-        config,
-        jobs or conf.get("jobs"),
-        timeout or conf.get("timeout"),
-        max_memory,
-        None if no_cache else cache_dir,
-        quiet,
-        scheduler if executor == "dask" else None,
-    )
+    from meshcheck import baseline as baseline_module
     from meshcheck.report import formatter, summarize
 
-    if write_baseline:
-        from meshcheck import baseline as baseline_module
-
-        _write_atomic(write_baseline, baseline_module.dump(reports))
+    known = None
     if baseline:
-        from meshcheck import baseline as baseline_module
-
         try:
-            reports = baseline_module.apply(reports, baseline_module.load(baseline))
+            known = baseline_module.load(baseline)
         except baseline_module.BaselineError as error:
             raise click.UsageError(str(error)) from None
+    stream = _JsonlStream(known) if fmt == "jsonl" and not output and not write_baseline else None
+    try:
+        reports = _run(
+            files,
+            options,
+            config,
+            jobs or conf.get("jobs"),
+            timeout or conf.get("timeout"),
+            max_memory,
+            None if no_cache else cache_dir,
+            quiet,
+            scheduler if executor == "dask" else None,
+            on_result=stream.add if stream else None,
+        )
+    except KeyboardInterrupt as stop:
+        done = getattr(stop, "reports", [])
+        partial = summarize(done, options.fail_severity)
+        click.echo(
+            f"\nmeshcheck: interrupted; workers stopped. {partial['files']} of {len(files)} "
+            f"files done: {partial['failing']} failing, {partial['errors']} unreadable",
+            err=True,
+        )
+        sys.exit(130)
+
+    if write_baseline:
+        _write_atomic(write_baseline, baseline_module.dump(reports))
+    if known is not None:
+        reports = baseline_module.apply(reports, known)
     summary = summarize(reports, options.fail_severity)
     use_color = _want_color(color, output)
+    if stream:
+        stream.finish(summary)
+        sys.exit(int(exit_code(reports, options, exit_zero)))
     text = formatter(fmt)(reports, options, summary, color=use_color, quiet=quiet)
     if output:
         _write_atomic(output, text)
@@ -311,24 +329,57 @@ def _printable(text: str) -> str:
     return printable(text)
 
 
-def _run(files, options, config, jobs, timeout, max_memory, cache_dir, quiet, scheduler):
-    """Files on supervised workers (even one: --timeout and crash isolation hold for it too)."""
-    from meshcheck.batch import default_jobs, run_batch
+class _JsonlStream:
+    """Writes jsonl records to stdout as files finish, in report order (a prefix at a time)."""
 
+    def __init__(self, known) -> None:
+        self.known = known
+        self.waiting: dict[int, object] = {}
+        self.next = 0
+
+    def add(self, index: int, report) -> None:
+        from meshcheck import baseline as baseline_module
+        from meshcheck.report.jsonl import record_line
+
+        self.waiting[index] = report
+        while self.next in self.waiting:
+            ready = self.waiting.pop(self.next)
+            if self.known is not None:
+                ready = baseline_module.apply([ready], self.known)[0]
+            click.echo(record_line(ready), nl=False)
+            self.next += 1
+
+    def finish(self, summary) -> None:
+        from meshcheck.report.jsonl import summary_line
+
+        click.echo(summary_line(summary), nl=False)
+
+
+def _run(
+    files, options, config, jobs, timeout, max_memory, cache_dir, quiet, scheduler, on_result=None
+):
+    """Files on supervised workers (even one: --timeout and crash isolation hold for it too).
+
+    Ctrl-C raises KeyboardInterrupt with `.reports`, the reports that had finished.
+    """
+    from meshcheck.batch import Interrupted, default_jobs, run_batch
+
+    options_for = lambda path: config.options_for(path, options)  # noqa: E731
     if scheduler:
         from meshcheck.executors import ExecutorError, run_dask
 
         try:
-            return run_dask(
-                files, lambda p: config.options_for(p, options), scheduler, timeout, cache_dir
-            )
+            reports = run_dask(files, options_for, scheduler, timeout, cache_dir)
         except ExecutorError as error:
             raise click.UsageError(str(error)) from None
+        for index, report in enumerate(reports):
+            if on_result:
+                on_result(index, report)
+        return reports
     if not files:
         return []
-    show = sys.stderr.isatty() and not quiet and len(files) > 1
     bar = None
-    if show:
+    if sys.stderr.isatty() and not quiet and len(files) > 1:
         bar = click.progressbar(
             length=len(files), label="checking", file=sys.stderr, show_pos=True, show_eta=True
         )
@@ -336,16 +387,18 @@ def _run(files, options, config, jobs, timeout, max_memory, cache_dir, quiet, sc
     try:
         return run_batch(
             files,
-            lambda path: config.options_for(path, options),
+            options_for,
             jobs=jobs or default_jobs(),
             timeout=timeout or 60.0,
             memory_limit=max_memory,
             cache_dir=cache_dir,
             progress=(lambda _report: bar.update(1)) if bar else None,
+            on_result=on_result,
         )
-    except KeyboardInterrupt:
-        click.echo("\nmeshcheck: interrupted; workers stopped", err=True)
-        sys.exit(130)
+    except Interrupted as stop:
+        interrupt = KeyboardInterrupt()
+        interrupt.reports = stop.reports  # type: ignore[attr-defined]
+        raise interrupt from None
     finally:
         if bar:
             bar.__exit__(None, None, None)

@@ -165,3 +165,38 @@ def test_cache_hit_miss_and_corruption(tmp_path, monkeypatch) -> None:
     (folder / "torus.obj").write_bytes((FIXTURES / "open_box.obj").read_bytes())
     changed = files_of(run(*args)[1])
     assert changed["torus.obj"]["stats"]["boundary_edges"] == 4
+
+
+def test_jsonl_streams_the_same_lines_as_the_whole_document(tmp_path) -> None:
+    folder = sample_folder(tmp_path)
+    streamed = run("check", "--format", "jsonl", "--no-cache", "-j2", str(folder))[1]
+    target = tmp_path / "whole.jsonl"
+    run("check", "--format", "jsonl", "--no-cache", "-o", str(target), str(folder))
+    assert streamed == target.read_text()
+    lines = streamed.splitlines()
+    assert len(lines) == 5 and "summary" in json.loads(lines[-1])
+
+
+def test_ctrl_c_stops_workers_prints_a_partial_summary_and_exits_130(tmp_path) -> None:
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    big = tmp_path / "big.stl"
+    n = 600_000
+    records = np.zeros(n, dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+    records["v"] = np.random.default_rng(0).random((n, 3, 3), dtype=np.float32)
+    big.write_bytes(b"\0" * 80 + np.uint32(n).tobytes() + records.tobytes())
+    shutil.copy(FIXTURES / "torus.obj", tmp_path / "a.obj")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "meshcheck", "check", "--no-cache", "-j1", str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, (out, err)
+    assert "interrupted" in err and "Traceback" not in err
