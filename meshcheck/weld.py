@@ -59,7 +59,10 @@ def row_groups(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarra
     index_bits = max(1, (count - 1).bit_length())
     mask = np.uint64((1 << index_bits) - 1)
     with np.errstate(over="ignore"):
-        mixed = _fmix(bits[:, 0] ^ _fmix(bits[:, 1] ^ _fmix(bits[:, 2])))
+        mixed = bits[:, 0] * _M1
+        mixed += _rotl(bits[:, 1] * _M2, 21)
+        mixed += _rotl(bits[:, 2] * _M3, 42)
+        mixed = _fmix(mixed)
     packed = np.sort((mixed & ~mask) | np.arange(count, dtype=np.uint64))
     order = (packed & mask).astype(np.int64)
     run_key = packed >> np.uint64(index_bits)
@@ -85,6 +88,13 @@ def row_groups(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarra
 
 
 _M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+
+
+_M3 = np.uint64(0x9E3779B97F4A7C15)
+
+
+def _rotl(z: np.ndarray, k: int) -> np.ndarray:
+    return (z << np.uint64(k)) | (z >> np.uint64(64 - k))
 
 
 def _fmix(z: np.ndarray) -> np.ndarray:
