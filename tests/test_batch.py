@@ -181,22 +181,27 @@ def test_ctrl_c_stops_workers_prints_a_partial_summary_and_exits_130(tmp_path) -
     import subprocess
     import sys
 
-    import numpy as np
-
-    big = tmp_path / "big.stl"
-    n = 600_000
-    records = np.zeros(n, dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
-    records["v"] = np.random.default_rng(0).random((n, 3, 3), dtype=np.float32)
-    big.write_bytes(b"\0" * 80 + np.uint32(n).tobytes() + records.tobytes())
     shutil.copy(FIXTURES / "torus.obj", tmp_path / "a.obj")
+    shutil.copy(FIXTURES / "torus.obj", tmp_path / "slow.obj")
+    script = (
+        "import time, meshcheck.runner as r\n"
+        "real = r._analyse\n"
+        "def slow(path, options, data=None):\n"
+        "    if path.endswith('slow.obj'):\n"
+        "        time.sleep(120)\n"
+        "    return real(path, options, data)\n"
+        "r._analyse = slow\n"
+        "from meshcheck.cli import main\n"
+        "main()\n"
+    )
     proc = subprocess.Popen(
-        [sys.executable, "-m", "meshcheck", "check", "--no-cache", "-j1", str(tmp_path)],
+        [sys.executable, "-c", script, "check", "--no-cache", "-j1", str(tmp_path)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(1.5)
+    time.sleep(3)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, (out, err)
-    assert "interrupted" in err and "Traceback" not in err
+    assert "interrupted" in err and "of 2 files done" in err and "Traceback" not in err

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -36,7 +37,7 @@ def hook_repo(tmp_path_factory):
 
 
 def _run(repo, home, *files: str) -> subprocess.CompletedProcess:
-    env = {"PRE_COMMIT_HOME": str(home), "PATH": "/usr/bin:/bin", "HOME": str(home)}
+    env = dict(os.environ, PRE_COMMIT_HOME=str(home))  # keeps pip's own cache and settings
     return subprocess.run(
         [sys.executable, "-m", "pre_commit", "run", "--files", *files],
         cwd=repo,
