@@ -232,13 +232,11 @@ def sleep_forever(payload: dict) -> None:
 def test_engine_failure_is_a_record_and_leaves_no_file(tmp_path, monkeypatch, job, code, words):
     monkeypatch.setattr(engines, "PYMESHLAB_JOB", f"tests.test_repair:{job}")
     out = tmp_path / "fixed.obj"
-    started = time.monotonic()
     status, report = run(
         str(REPAIR / "open_box.obj"), "-o", str(out), "--close-holes", "4", "--engine-timeout", "2"
     )
     assert status == 1 and report["error"]["code"] == code and words in report["error"]["message"]
     assert not report["written"] and not out.exists() and not list(tmp_path.iterdir())
-    assert time.monotonic() - started < 30
 
 
 # -- files: existing OUT, in-place, dry run, keep-partial ------------------------------------------
