@@ -183,13 +183,21 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     )
     analysed = np.flatnonzero(~degenerate)
     tri = faces[analysed]
+    seen = np.zeros(welded.n_welded, dtype=bool)
+    seen[faces.reshape(-1)] = True
+    used_any = int(seen.sum())  # welded vertices used by any face, degenerate ones included
+    file_vertex = _first_file_vertex(welded.remap, welded.n_welded)
+    duplicate = _duplicate_faces(tri, welded.n_welded)  # "earlier" means earlier in the file
+    if tri.shape[0] >= locality_min_faces():
+        tri, analysed, duplicate, file_vertex = _reorder(
+            mesh, tri, analysed, duplicate, file_vertex
+        )
+        clock.lap("reorder")
     topo = topology.build(tri, welded.n_welded)
     clock.lap("topology")
     used = np.zeros(welded.n_welded, dtype=bool)
     used[tri.reshape(-1)] = True
-    file_vertex = _first_file_vertex(welded.remap, welded.n_welded)
     geom = geometry.measure(mesh.vertices[file_vertex], tri, used)
-    duplicate = _duplicate_faces(tri, welded.n_welded)
     with np.errstate(all="ignore"):
         lengths = geom.edge_length
         longest = np.maximum(np.maximum(lengths[:, 0], lengths[:, 1]), lengths[:, 2])
@@ -198,7 +206,7 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
         zero_area[:] = False
     clock.lap("geometry")
     file_stats = stats.compute(
-        mesh, welded, topo, geom, int(degenerate.sum()), int(duplicate.size), zero_area
+        mesh, welded, topo, geom, int(degenerate.sum()), int(duplicate.size), zero_area, used_any
     )
     ctx = Context(
         path=path,
@@ -239,6 +247,37 @@ def _run_checks(ctx: Any, options: CheckOptions) -> Iterator[Finding]:
 
 def _finding_order(finding: Finding) -> tuple[int, str]:
     return (-int(finding.severity), finding.code)
+
+
+def locality_min_faces() -> int:
+    """Face count from which ids are renumbered for cache locality (a test can lower it)."""
+    from meshcheck import locality
+
+    return locality.MIN_FACES
+
+
+def _reorder(mesh: Any, tri: Any, analysed: Any, duplicate: Any, file_vertex: Any):
+    """Renumber welded vertices and analysed faces along a space-filling curve.
+
+    The maps back to the file are carried along (`analysed` → triangle, `file_vertex` →
+    file vertex), so samples and stats are exactly those of the file's own numbering. The
+    Weld keeps its own numbering; nothing after this point reads its remap.
+    """
+    import numpy as np
+
+    from meshcheck.locality import spatial_order
+
+    rank, face_order, tri = spatial_order(mesh.vertices[file_vertex], tri)
+    position = np.empty(face_order.size, dtype=np.int64)
+    position[face_order] = np.arange(face_order.size, dtype=np.int64)
+    old_of_new = np.empty(rank.size, dtype=np.int64)
+    old_of_new[rank] = np.arange(rank.size, dtype=np.int64)
+    return (
+        tri,
+        analysed[face_order],
+        np.sort(position[duplicate]),
+        file_vertex[old_of_new],
+    )
 
 
 def _first_file_vertex(remap: Any, n_welded: int) -> Any:

@@ -55,12 +55,11 @@ def compute(
     n_degenerate: int,
     n_duplicate: int,
     zero_area: np.ndarray,
+    vertices_used: int,
 ) -> dict[str, Any]:
-    """Assemble the stats dict in STAT_NAMES order."""
+    """Assemble the stats dict in STAT_NAMES order (`vertices_used`: welded, by any face)."""
     file_used = np.zeros(mesh.vertices.shape[0], dtype=bool)
     file_used[mesh.faces.reshape(-1)] = True
-    welded_used = np.zeros(weld.n_welded, dtype=bool)
-    welded_used[weld.remap[mesh.faces.reshape(-1)]] = True
     analysed_used = np.zeros(topo.n_vertices, dtype=bool)
     analysed_used[topo.faces.reshape(-1)] = True
     v_analysed = int(analysed_used.sum())
@@ -71,7 +70,7 @@ def compute(
     degree = topo.vertex_degree[analysed_used]
     pinch = int(((topo.vertex_fans > 1) & ~topo.vertex_on_nonmanifold_edge).sum())
     return {
-        "vertices": int(welded_used.sum()),
+        "vertices": int(vertices_used),
         "unreferenced_vertices": int((~file_used).sum()),
         "duplicate_vertices": int(weld.merged),
         "faces": int(mesh.faces.shape[0]),
