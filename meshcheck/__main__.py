@@ -1,5 +1,5 @@
 """`python -m meshcheck` runs the command line."""
 
-from meshcheck.cli import main
+from meshcheck.cli import run
 
-main()
+run()

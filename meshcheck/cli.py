@@ -425,16 +425,21 @@ def _want_color(flag: bool | None, output: str | None) -> bool:
 def _write_atomic(path: str, text: str) -> None:
     """Write through a temporary file in the same folder and a rename: never half a report."""
     folder = os.path.dirname(os.path.abspath(path))
-    fd, temp = tempfile.mkstemp(prefix=".meshcheck-", dir=folder)
+    try:
+        fd, temp = tempfile.mkstemp(prefix=".meshcheck-", dir=folder)
+    except OSError as error:
+        raise click.UsageError(f"cannot write {path!r}: {error.strerror}") from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(text)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(temp, path)
-    except BaseException:
+    except BaseException as error:
         if os.path.exists(temp):
             os.unlink(temp)
+        if isinstance(error, OSError):
+            raise click.UsageError(f"cannot write {path!r}: {error.strerror}") from None
         raise
 
 
@@ -486,3 +491,15 @@ def explain(code: str) -> None:
 from meshcheck.repair.command import fix  # noqa: E402  (click + stdlib only at import)
 
 main.add_command(fix)
+
+
+def run() -> None:
+    """The console entry point: the CLI, with any unexpected failure as exit 3, not a traceback."""
+    try:
+        main(standalone_mode=True)
+    except SystemExit:
+        raise
+    except Exception as error:  # a bug in meshcheck: say so plainly
+        click.echo(f"meshcheck: internal error: {type(error).__name__}: {error}", err=True)
+        click.echo("meshcheck: please report this with the command and the file", err=True)
+        sys.exit(int(ExitCode.INTERNAL))

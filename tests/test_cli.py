@@ -187,3 +187,27 @@ def test_internal_error_gives_exit_3_and_a_record(monkeypatch, fmt) -> None:
     monkeypatch.setattr(meshcheck.topology, "build", boom)
     code, out = run("check", "--format", fmt, str(FIXTURES / "torus.obj"))
     assert code == 3 and "MC090" in out and "simulated bug" in out
+
+
+def test_an_unwritable_output_is_a_clear_usage_error(tmp_path) -> None:
+    missing = tmp_path / "no" / "such" / "report.json"
+    code, out = run("check", "-o", str(missing), str(FIXTURES / "torus.obj"))
+    assert code == 2 and "cannot write" in out and "Traceback" not in out
+    (tmp_path / "adir").mkdir()
+    code, out = run("check", "-o", str(tmp_path / "adir"), str(FIXTURES / "torus.obj"))
+    assert code == 2
+    assert [p.name for p in tmp_path.iterdir()] == ["adir"] and not list(
+        (tmp_path / "adir").iterdir()
+    )
+
+
+def test_console_entry_point_turns_a_bug_into_exit_3(monkeypatch, capsys) -> None:
+    import meshcheck.cli as cli
+
+    def broken(**_kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(cli, "main", broken)
+    with pytest.raises(SystemExit) as stop:
+        cli.run()
+    assert stop.value.code == 3 and "internal error: RuntimeError: boom" in capsys.readouterr().err
