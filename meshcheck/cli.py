@@ -267,6 +267,8 @@ def check(
             )
         )
     )
+    if not files:
+        click.echo("meshcheck: warning: no mesh files (.stl .obj .ply .off) found", err=True)
     if cache_dir is None and not no_cache:
         from meshcheck.cache import default_dir
 

@@ -211,3 +211,8 @@ def test_console_entry_point_turns_a_bug_into_exit_3(monkeypatch, capsys) -> Non
     with pytest.raises(SystemExit) as stop:
         cli.run()
     assert stop.value.code == 3 and "internal error: RuntimeError: boom" in capsys.readouterr().err
+
+
+def test_an_empty_folder_warns(tmp_path) -> None:
+    result = CliRunner().invoke(main, ["check", str(tmp_path)])
+    assert result.exit_code == 0 and "no mesh files" in result.stderr
