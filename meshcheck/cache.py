@@ -44,8 +44,10 @@ def _code_fingerprint() -> str:
     return _FINGERPRINT[0]
 
 
-def key(data: bytes, digest: str) -> str:
-    return hashlib.sha256(data).hexdigest() + "-" + digest
+def key(data: bytes, digest: str, path: str = "") -> str:
+    """Content hash + options digest + the extension (which picks the reader)."""
+    extension = os.path.splitext(path)[1].lower().lstrip(".") or "none"
+    return hashlib.sha256(data).hexdigest() + "-" + digest + "-" + extension
 
 
 def get(folder: str, entry_key: str) -> dict | None:

@@ -227,15 +227,6 @@ def check(
         mode = os.stat(path).st_mode
         if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
             raise click.UsageError(f"{path!r} is not a regular file or folder")
-    for target in (output, write_baseline):
-        if (
-            target
-            and os.path.exists(target)
-            and any(os.path.samefile(p, target) for p in paths if os.path.isfile(p))
-        ):
-            raise click.UsageError(
-                f"{target!r} is an input file; meshcheck never writes over input"
-            )
     options = CheckOptions(
         weld="none" if no_weld else ("tolerance" if weld_tolerance else "exact"),
         weld_tolerance=weld_tolerance or 0.0,
@@ -269,6 +260,9 @@ def check(
     )
     if not files:
         click.echo("meshcheck: warning: no mesh files (.stl .obj .ply .off) found", err=True)
+    _refuse_writing_over_inputs([t for t in (output, write_baseline) if t], files)
+    if timings:
+        cache_dir, no_cache = None, True  # a cached report has no timings to show
     if cache_dir is None and not no_cache:
         from meshcheck.cache import default_dir
 
@@ -297,6 +291,15 @@ def check(
             quiet,
             scheduler if executor == "dask" else None,
             on_result=stream.add if stream else None,
+            cli_fixed=frozenset(
+                name
+                for name, given in (
+                    ("expect_genus", expect_genus is not None),
+                    ("expect_components", expect_components is not None),
+                    ("allow_open", allow_open is not None),
+                )
+                if given
+            ),
         )
     except KeyboardInterrupt as stop:
         done = getattr(stop, "reports", [])
@@ -323,6 +326,23 @@ def check(
     else:
         click.echo(text, nl=False, color=use_color)
     sys.exit(int(exit_code(reports, options, exit_zero or bool(write_baseline))))
+
+
+def _refuse_writing_over_inputs(targets: list[str], files: list[str]) -> None:
+    """A report or baseline path that is one of the files being checked is a usage error."""
+    for target in targets:
+        if not os.path.exists(target):
+            continue
+
+        for path in files:
+            try:
+                same = os.path.samefile(path, target)
+            except OSError:
+                continue
+            if same:
+                raise click.UsageError(
+                    f"{target!r} is an input file; meshcheck never writes over input"
+                )
 
 
 def _printable(text: str) -> str:
@@ -358,7 +378,17 @@ class _JsonlStream:
 
 
 def _run(
-    files, options, config, jobs, timeout, max_memory, cache_dir, quiet, scheduler, on_result=None
+    files,
+    options,
+    config,
+    jobs,
+    timeout,
+    max_memory,
+    cache_dir,
+    quiet,
+    scheduler,
+    on_result=None,
+    cli_fixed=frozenset(),
 ):
     """Files on supervised workers (even one: --timeout and crash isolation hold for it too).
 
@@ -366,7 +396,7 @@ def _run(
     """
     from meshcheck.batch import Interrupted, default_jobs, run_batch
 
-    options_for = lambda path: config.options_for(path, options)  # noqa: E731
+    options_for = lambda path: config.options_for(path, options, cli_fixed)  # noqa: E731
     if scheduler:
         from meshcheck.executors import ExecutorError, run_dask
 
@@ -424,6 +454,16 @@ def _want_color(flag: bool | None, output: str | None) -> bool:
     return sys.stdout.isatty()
 
 
+def _mode_for(path: str) -> int:
+    """An existing file's mode, else the usual 0o666 less the umask (mkstemp's 0o600 is not)."""
+    try:
+        return stat.S_IMODE(os.stat(path).st_mode)
+    except OSError:
+        mask = os.umask(0)
+        os.umask(mask)
+        return 0o666 & ~mask
+
+
 def _write_atomic(path: str, text: str) -> None:
     """Write through a temporary file in the same folder and a rename: never half a report."""
     folder = os.path.dirname(os.path.abspath(path))
@@ -436,6 +476,7 @@ def _write_atomic(path: str, text: str) -> None:
             handle.write(text)
             handle.flush()
             os.fsync(handle.fileno())
+        os.chmod(temp, _mode_for(path))
         os.replace(temp, path)
     except BaseException as error:
         if os.path.exists(temp):

@@ -36,8 +36,13 @@ class Config:
     def root(self) -> str:
         return os.path.dirname(os.path.abspath(self.path)) if self.path else os.getcwd()
 
-    def options_for(self, path: str, base: CheckOptions) -> CheckOptions:
-        """The options for one file: per-file ignores and expectations matched on its path."""
+    def options_for(
+        self, path: str, base: CheckOptions, fixed: frozenset[str] = frozenset()
+    ) -> CheckOptions:
+        """The options for one file: per-file ignores and expectations matched on its path.
+
+        `fixed` names the options the command line set; the config never overrides those.
+        """
         if not self.per_file_ignores and not self.expectations:
             return base
         rel = os.path.relpath(os.path.abspath(path), self.root).replace(os.sep, "/")
@@ -56,7 +61,7 @@ class Config:
                     changes["allow_open"] = True
                 if expect.get("closed") is True:
                     changes["allow_open"] = False
-                options = replace(options, **changes)
+                options = replace(options, **{k: v for k, v in changes.items() if k not in fixed})
         return options
 
 

@@ -4,7 +4,9 @@ Every topology pass gathers through vertex and face ids; when a file's faces com
 order (a triangle soup written by a mesh library, a shuffled benchmark) each gather misses the
 cache. Sorting vertices by their Morton code and faces by their first vertex makes neighbours
 in the mesh neighbours in memory. Only the numbering changes: the runner maps every id back to
-the file's own numbering, so reports are identical with or without it.
+the file's own numbering, so stats, codes, counts and samples are the same with or without it
+(floating sums such as area and volume may differ in the last digit; where MC402 has a tie
+between two equal halves, which half it names can depend on the numbering).
 """
 
 from __future__ import annotations

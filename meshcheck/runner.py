@@ -144,7 +144,7 @@ def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
 
     reader_for(path)  # refuse an unknown extension before reading
     data = read_bytes(path, options.max_file_size)
-    entry = cache.key(data, cache.options_digest(options))
+    entry = cache.key(data, cache.options_digest(options), path)
     hit = cache.get(cache_dir, entry)
     if hit is not None:
         try:
@@ -325,6 +325,8 @@ def verdict(stats: dict[str, Any], findings: Iterable[Finding]) -> str:
     findings = list(findings)
     if stats["faces"] == 0:
         return "empty: no faces"
+    if stats["faces"] == stats["degenerate_faces"]:
+        return "empty: every face is degenerate"
     problems = []
     parts = [
         ("boundary_loops", "hole", "holes"),

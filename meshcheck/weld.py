@@ -136,7 +136,18 @@ def tolerance_groups(vertices: np.ndarray, tolerance: float) -> np.ndarray:
     points = vertices[first]
     finite = np.isfinite(points).all(axis=1)
     finite_ids = np.flatnonzero(finite)
-    pairs = cKDTree(points[finite]).query_pairs(tolerance, output_type="ndarray")
+    try:
+        with np.errstate(all="raise"):
+            pairs = cKDTree(points[finite]).query_pairs(tolerance, output_type="ndarray")
+    except (ValueError, OverflowError, FloatingPointError):
+        from meshcheck.errors import MeshReadError
+
+        largest = float(np.abs(points[finite]).max())
+        raise MeshReadError(
+            "MC018",
+            f"--weld-tolerance cannot be applied: coordinates up to {largest:.3g} overflow "
+            "distance computations",
+        ) from None
     a = finite_ids[pairs[:, 0]] if pairs.size else np.zeros(0, dtype=np.int64)
     b = finite_ids[pairs[:, 1]] if pairs.size else np.zeros(0, dtype=np.int64)
     graph = coo_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(n_base, n_base))

@@ -6,6 +6,8 @@ What it detects:
     with a subnormal coordinate: non-zero but below the smallest normal number of the
     precision the file stores (1.18e-38 for float32, 2.2e-308 for float64). NaN and ±inf are
     MC004. Area and volume that overflow are reported as null, never as inf.
+    With `--weld-tolerance`, such coordinates make the file an MC018 error record: the
+    distances the weld needs cannot be computed.
 
 Why it matters:
     No real part is 1e100 millimetres across or 1e-40 thin: such numbers are almost always

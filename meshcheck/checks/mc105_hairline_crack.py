@@ -68,14 +68,26 @@ def run(ctx) -> Iterator[Diagnostic]:
     holes_after = _loops(open_keys // n, open_keys % n, n)
     holes_before = int(topo.loop_sizes.size)
     crack_vertices = np.unique(np.concatenate([a, b]))
+    gap = float(np.sqrt(((welded_points[a] - welded_points[b]) ** 2).sum(axis=1)).max())
+    suggest = _round_up(gap)
     yield Diagnostic(
         int(crack_vertices.size),
         f"{plural(int(crack_vertices.size), 'boundary vertex', 'boundary vertices')} lie within "
-        f"{distance:.3g} of another; welding at that distance closes {before - after} of "
-        f"{before} boundary edges and {holes_before - holes_after} of {holes_before} holes "
-        f"(--weld-tolerance {distance:.3g})",
+        f"{gap:.3g} of another; welding them closes {before - after} of {before} boundary "
+        f"edges (boundary loops {holes_before} → {holes_after}); "
+        f"use --weld-tolerance {suggest:g}",
         ctx.vertex_sample(crack_vertices),
     )
+
+
+def _round_up(value: float) -> float:
+    """`value` rounded up to two significant digits, so the suggested weld reaches every pair."""
+    import math
+
+    if value <= 0:
+        return 0.0
+    scale = 10.0 ** (math.floor(math.log10(value)) - 1)
+    return math.ceil(value / scale * (1 + 1e-12)) * scale
 
 
 def _welded_points(ctx):
