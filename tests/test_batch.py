@@ -203,3 +203,45 @@ def test_ctrl_c_stops_workers_prints_a_partial_summary_and_exits_130(tmp_path) -
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, (out, err)
     assert "interrupted" in err and "of 2 files done" in err and "Traceback" not in err
+
+
+def test_never_writes_over_a_file_found_in_a_folder(tmp_path) -> None:
+    folder = sample_folder(tmp_path, ("torus.obj",))
+    before = (folder / "torus.obj").read_bytes()
+    for option in ("-o", "--write-baseline"):
+        code, out = run("check", "--no-cache", option, str(folder / "torus.obj"), str(folder))
+        assert code == 2 and "never writes over input" in out
+    assert (folder / "torus.obj").read_bytes() == before
+
+
+def test_cache_entries_depend_on_the_extension(tmp_path) -> None:
+    folder = tmp_path / "c"
+    folder.mkdir()
+    shutil.copy(FIXTURES / "cube.off", folder / "x.off")
+    shutil.copy(FIXTURES / "cube.off", folder / "x.stl")
+    cache = str(tmp_path / "cache")
+    off = files_of(run("check", "--format", "json", "--cache-dir", cache, str(folder / "x.off"))[1])
+    stl = files_of(run("check", "--format", "json", "--cache-dir", cache, str(folder / "x.stl"))[1])
+    assert off["x.off"]["status"] == "ok" and stl["x.stl"]["status"] == "error"
+
+
+def test_command_line_flags_beat_config_expectations(tmp_cwd) -> None:
+    sample_folder(tmp_cwd, ("torus.obj", "open_box.obj"))
+    (tmp_cwd / "meshcheck.toml").write_text('[expect]\n"meshes/**" = {closed = true, genus = 0}\n')
+    code, out = run("check", "--format", "json", "--no-cache", "meshes")
+    assert code == 1 and "MC203" in {f["code"] for f in files_of(out)["torus.obj"]["findings"]}
+    base = ("check", "--format", "json", "--no-cache")
+    code, out = run(*base, "--expect-genus", "1", "meshes/torus.obj")
+    assert code == 0 and not files_of(out)["torus.obj"]["findings"]
+    code, out = run(*base, "--allow-open", "meshes/open_box.obj")
+    assert code == 0
+    assert {f["severity"] for f in files_of(out)["open_box.obj"]["findings"]} == {"info"}
+
+
+def test_reports_get_the_usual_file_mode(tmp_path) -> None:
+    old = os.umask(0o022)
+    try:
+        run("check", "--no-cache", "-o", str(tmp_path / "r.txt"), str(FIXTURES / "torus.obj"))
+    finally:
+        os.umask(old)
+    assert (tmp_path / "r.txt").stat().st_mode & 0o777 == 0o644

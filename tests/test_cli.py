@@ -216,3 +216,18 @@ def test_console_entry_point_turns_a_bug_into_exit_3(monkeypatch, capsys) -> Non
 def test_an_empty_folder_warns(tmp_path) -> None:
     result = CliRunner().invoke(main, ["check", str(tmp_path)])
     assert result.exit_code == 0 and "no mesh files" in result.stderr
+
+
+def test_a_mesh_of_only_degenerate_faces_is_empty(tmp_path) -> None:
+    mesh = tmp_path / "degenerate.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 2\nf 2 3 3\n")
+    code, out = run("check", "--no-cache", str(mesh))
+    assert code == 1 and "MC002" in out and "every face is degenerate" in out
+
+
+def test_a_tolerance_weld_on_overflowing_coordinates_is_a_coded_record(tmp_path) -> None:
+    mesh = tmp_path / "huge.obj"
+    mesh.write_text("v 0 0 0\nv 1e300 0 0\nv 0 1e300 0\nv 0 0 1e300\nf 1 2 3\nf 1 3 4\n")
+    code, out = run("check", "--no-cache", "--format", "json", "--weld-tolerance", "0.1", str(mesh))
+    record = json.loads(out)["files"][0]
+    assert code == 1 and record["error"]["code"] == "MC018"
