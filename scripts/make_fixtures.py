@@ -1096,6 +1096,19 @@ def catalogue_fixtures() -> Fixtures:
             "Tetrahedron whose apex sits 0.0033 from a base corner: two needle faces", v=4, f=4
         ),
     )
+    outer = [(3 * x, 3 * y, 3 * z) for x, y, z in CUBE_V]
+    inner = [(1 + x, 1 + y, 1 + z) for x, y, z in CUBE_V]
+    cavity = [tuple(t + 8 for t in reversed(tri)) for tri in CUBE_T]  # wound inward
+    out["hollow_cube.obj"] = (
+        obj_text(outer + inner, [*CUBE_T, *cavity]),
+        clean_closed(
+            "A 3-unit cube with a 1-unit cubic cavity: outer shell outward, cavity inward "
+            "(a correct hollow solid, volume 26)",
+            v=16,
+            f=24,
+            components=2,
+        ),
+    )
     tiny = [(0.02 * x, 0.02 * y, 0.02 * z) for x, y, z in CUBE_V]
     out["tiny_cube_in_metres.stl"] = (
         stl_binary("a 20 mm cube written in metres", tiny, CUBE_T),

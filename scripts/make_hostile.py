@@ -940,10 +940,10 @@ def big_cases() -> list[tuple[Case, Callable[[Path], None]]]:
         (
             Case(
                 "stl_many_degenerate.stl",
-                "100 000 triangles all at the origin",
+                "100 000 triangles all at the origin: nothing left after the weld",
                 b"",
                 "ok",
-                findings=("MC104",),
+                findings=("MC002", "MC104"),
             ),
             many_degenerate,
         ),

@@ -209,7 +209,7 @@ def orient(state: MeshState, again: bool = False) -> tuple[MeshState, StepRecord
 
 
 def outward(state: MeshState) -> tuple[MeshState, StepRecord]:
-    """Flip closed, consistently wound components whose signed volume is negative."""
+    """Flip closed, consistently wound components wound against their nesting (MC403)."""
     if state.n_faces == 0:
         return state, StepRecord("outward", "meshcheck", "no change", "no faces")
     from meshcheck.geometry import measure
@@ -226,7 +226,10 @@ def outward(state: MeshState) -> tuple[MeshState, StepRecord]:
     volume = np.bincount(topo.face_component, weights=geom.signed_volume_terms, minlength=comps)
     pending = np.bincount(topo.face_component, weights=topo.face_flip, minlength=comps) > 0
     solid = topo.comp_closed & topo.comp_orientable & ~pending
-    inverted = solid & (volume < 0)
+    from meshcheck.nesting import wrong_orientation
+
+    # a cavity's shell is meant to face inward: the nesting depth decides, not the sign alone
+    inverted = wrong_orientation(positions, topo.faces, topo.face_component, volume, solid)
     flip = np.zeros(state.n_faces, dtype=bool)
     flip[analysed] = inverted[topo.face_component]
     n_inv = int(inverted.sum())
@@ -245,7 +248,7 @@ def outward(state: MeshState) -> tuple[MeshState, StepRecord]:
         "meshcheck",
         "applied",
         f"flipped {_plural(n_inv, 'inside-out closed component')} "
-        f"({_plural(int(flip.sum()), 'face')}) to positive volume" + tail,
+        f"({_plural(int(flip.sum()), 'face')}) to the volume sign their nesting needs" + tail,
         {"components_flipped": n_inv, "faces_flipped": int(flip.sum())},
     )
 
