@@ -21,6 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC002"
@@ -29,7 +30,7 @@ SEVERITY = "error"
 SUMMARY = "The file holds no triangles."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     triangles = ctx.mesh.faces.shape[0]
     if triangles == 0:
         vertices = ctx.mesh.vertices.shape[0]

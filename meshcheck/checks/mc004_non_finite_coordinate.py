@@ -21,6 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC004"
@@ -29,7 +30,7 @@ SEVERITY = "error"
 SUMMARY = "Vertices have NaN or infinite coordinates."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     finite = np.isfinite(ctx.mesh.vertices)

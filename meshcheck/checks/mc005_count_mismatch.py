@@ -21,6 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC005"
@@ -29,7 +30,7 @@ SEVERITY = "warning"
 SUMMARY = "Declared counts in the header differ from the records found."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     source = ctx.mesh.source
     for key in sorted(source.declared):
         declared, found = source.declared[key], source.found.get(key)

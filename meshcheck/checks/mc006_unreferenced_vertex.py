@@ -21,6 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC006"
@@ -30,7 +31,7 @@ SUMMARY = "Vertices that no face uses."
 FIXABLE = "remove-unreferenced"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     n = ctx.mesh.vertices.shape[0]

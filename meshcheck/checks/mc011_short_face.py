@@ -20,6 +20,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC011"
@@ -29,7 +30,7 @@ SUMMARY = "Face records with fewer than three vertex indices."
 FIXABLE = "rewrite"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     source = ctx.mesh.source
     if source.short_faces:
         yield Diagnostic(

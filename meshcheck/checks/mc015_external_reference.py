@@ -20,6 +20,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC015"
@@ -28,7 +29,7 @@ SEVERITY = "info"
 SUMMARY = "The file names material/texture files; they are never opened."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     names = ctx.mesh.source.external_references
     if names:
         shown = ", ".join(repr(n) for n in names[:3])

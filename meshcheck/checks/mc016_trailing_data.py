@@ -21,6 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC016"
@@ -29,7 +30,7 @@ SEVERITY = "warning"
 SUMMARY = "Bytes after the end of the declared mesh data."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     extra = ctx.mesh.source.trailing_bytes
     if extra:
         yield Diagnostic(extra, f"{extra} bytes after the declared data were not read")

@@ -24,6 +24,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC017"
@@ -33,7 +34,7 @@ SUMMARY = "The file breaks a rule of its format that could be read past unambigu
 FIXABLE = "rewrite"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     from meshcheck.io import DEVIATION
 
     found = [n[len(DEVIATION) :] for n in ctx.mesh.source.notes if n.startswith(DEVIATION)]

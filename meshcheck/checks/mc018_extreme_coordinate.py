@@ -29,7 +29,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC018"
@@ -40,7 +40,7 @@ SUMMARY = "Finite coordinates so large that products overflow, or subnormal (mis
 HUGE = 1e100
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     vertices = ctx.mesh.vertices

@@ -24,7 +24,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC101"
@@ -35,7 +35,7 @@ OPTIONS = ("allow-open",)
 FIXABLE = "close-holes"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     topo = ctx.topo

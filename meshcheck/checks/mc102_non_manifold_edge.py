@@ -22,7 +22,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC102"
@@ -32,7 +32,7 @@ SUMMARY = "Edges shared by three or more faces."
 FIXABLE = "repair-non-manifold"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     topo = ctx.topo

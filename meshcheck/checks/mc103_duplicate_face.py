@@ -21,6 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC103"
@@ -30,7 +31,7 @@ SUMMARY = "Faces that repeat an earlier face's vertices."
 FIXABLE = "remove-duplicate-faces"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     dup = ctx.duplicate_faces
     if dup.size:
         yield Diagnostic(

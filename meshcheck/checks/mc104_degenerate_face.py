@@ -21,6 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC104"
@@ -30,7 +31,7 @@ SUMMARY = "Faces with a repeated vertex (after the weld); left out of the topolo
 FIXABLE = "remove-degenerate-faces"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     bad = ctx.degenerate_faces
     if bad.size:
         yield Diagnostic(

@@ -23,7 +23,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC105"
@@ -34,7 +34,7 @@ OPTIONS = ("crack-tolerance",)
 FIXABLE = "weld-tolerance"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     topo, geom = ctx.topo, ctx.geom
     boundary = topo.edge_count == 1
     if not boundary.any() or not geom.finite or not geom.diagonal > 0:

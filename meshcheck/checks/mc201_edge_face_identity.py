@@ -22,6 +22,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC201"
@@ -30,7 +31,7 @@ SEVERITY = "info"
 SUMMARY = "3F = 2E fails; 2E − 3F is decomposed into boundary edges and excess incidences."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     topo = ctx.topo
     faces, edges = topo.n_faces, topo.n_edges
     if faces == 0 or 3 * faces == 2 * edges:

@@ -22,6 +22,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC202"
@@ -30,7 +31,7 @@ SEVERITY = "error"
 SUMMARY = "A closed component has fewer vertices than any surface with its χ allows."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     topo = ctx.topo

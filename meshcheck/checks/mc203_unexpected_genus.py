@@ -21,6 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC203"
@@ -30,7 +31,7 @@ SUMMARY = "The genus is not the one --expect-genus asks for."
 OPTIONS = ("expect-genus",)
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     expected = ctx.options.expect_genus
     if expected is None:
         return

@@ -26,6 +26,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC204"
@@ -34,7 +35,7 @@ SEVERITY = "warning"
 SUMMARY = "Σ angle defects ≠ 2πχ: corrupt geometry or a non-manifold configuration."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     topo, geom = ctx.topo, ctx.geom

@@ -21,7 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC301"
@@ -31,7 +31,7 @@ SUMMARY = "Pinch/bowtie vertices whose faces form more than one fan."
 FIXABLE = "repair-non-manifold"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     topo = ctx.topo

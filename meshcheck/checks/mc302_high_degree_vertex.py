@@ -22,7 +22,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC302"
@@ -32,7 +32,7 @@ SUMMARY = "Vertices with more edges than the high-degree threshold."
 OPTIONS = ("high-degree",)
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     degree = ctx.topo.vertex_degree

@@ -23,7 +23,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC401"
@@ -32,7 +32,7 @@ SEVERITY = "error"
 SUMMARY = "Components that no choice of windings can orient (Möbius, Klein)."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     topo = ctx.topo

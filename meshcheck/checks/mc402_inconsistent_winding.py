@@ -21,7 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC402"
@@ -31,7 +31,7 @@ SUMMARY = "Faces wound against their neighbours (the faces to flip are listed)."
 FIXABLE = "orient"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     topo = ctx.topo

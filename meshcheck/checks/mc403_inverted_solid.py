@@ -26,7 +26,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC403"
@@ -36,7 +36,7 @@ SUMMARY = "Closed shells wound inside out for their nesting (outer inward, or ca
 FIXABLE = "outward"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     topo, geom = ctx.topo, ctx.geom

@@ -19,6 +19,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC405"
@@ -29,7 +30,7 @@ OPTIONS = ("expect-components",)
 FIXABLE = "remove-small-components"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     expected = ctx.options.expect_components
     found = ctx.topo.n_components
     if expected is not None and found != expected:

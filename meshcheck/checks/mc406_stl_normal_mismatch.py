@@ -21,7 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC406"
@@ -31,7 +31,7 @@ SUMMARY = "Stored STL facet normals point against the winding."
 FIXABLE = "rewrite"
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     stored = ctx.mesh.stored_normals

@@ -21,7 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC501"
@@ -30,7 +30,7 @@ SEVERITY = "warning"
 SUMMARY = "Faces with three distinct but collinear vertices (no area)."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     if not ctx.geom.finite:

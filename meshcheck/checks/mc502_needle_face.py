@@ -20,7 +20,7 @@ Options:
 
 from collections.abc import Iterator
 
-from meshcheck.checks.base import plural
+from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
 
 CODE = "MC502"
@@ -30,7 +30,7 @@ SUMMARY = "Faces whose shortest edge is tiny compared with the longest."
 OPTIONS = ("needle-ratio",)
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     if not ctx.geom.finite or ctx.topo.n_faces == 0:

@@ -21,6 +21,7 @@ Options:
 
 from collections.abc import Iterator
 
+from meshcheck.checks.base import Context
 from meshcheck.findings import Diagnostic
 
 CODE = "MC503"
@@ -29,7 +30,7 @@ SEVERITY = "info"
 SUMMARY = "The bounding box is so small or large that the unit is probably wrong."
 
 
-def run(ctx) -> Iterator[Diagnostic]:
+def run(ctx: Context) -> Iterator[Diagnostic]:
     geom = ctx.geom
     if not geom.finite or ctx.topo.n_faces == 0:
         return
