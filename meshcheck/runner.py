@@ -232,7 +232,7 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
         findings=findings,
         source=_source_dict(mesh),
         timings=clock.marks if options.timings else None,
-        verdict=verdict(file_stats, findings),
+        verdict=verdict(file_stats, findings, int((~topo.loop_closed).sum())),
     )
 
 
@@ -320,22 +320,27 @@ def _source_dict(mesh: Any) -> dict[str, Any]:
     }
 
 
-def verdict(stats: dict[str, Any], findings: Iterable[Finding]) -> str:
-    """One line in plain words: what the file is, or its main problems."""
+def verdict(stats: dict[str, Any], findings: Iterable[Finding], open_paths: int = 0) -> str:
+    """One line in plain words: what the file is, or its main problems.
+
+    `open_paths` are boundary loops that do not close (they end at a non-manifold edge).
+    """
     findings = list(findings)
     if stats["faces"] == 0:
         return "empty: no faces"
     if stats["faces"] == stats["degenerate_faces"]:
         return "empty: every face is degenerate"
     problems = []
+    counts = dict(stats, holes=stats["boundary_loops"] - open_paths, open_paths=open_paths)
     parts = [
-        ("boundary_loops", "hole", "holes"),
+        ("holes", "hole", "holes"),
+        ("open_paths", "open boundary path", "open boundary paths"),
         ("non_manifold_edges", "non-manifold edge", "non-manifold edges"),
         ("non_manifold_vertices", "pinch vertex", "pinch vertices"),
         ("duplicate_faces", "duplicate face", "duplicate faces"),
     ]
     for key, one, many in parts:
-        n = stats[key]
+        n = counts[key]
         if n:
             problems.append(f"{n} {one if n == 1 else many}")
     codes = {f.code for f in findings}

@@ -35,6 +35,7 @@ class Topology:
     boundary_loop_of_edge: np.ndarray  # (E,) loop id for boundary edges, -1 otherwise
     loop_sizes: np.ndarray  # (L,) boundary edges per loop
     loop_component: np.ndarray  # (L,) component of each loop
+    loop_closed: np.ndarray  # (L,) bool: a cycle (a hole), not a path ending at a non-manifold edge
     comp_faces: np.ndarray  # (C,)
     comp_edges: np.ndarray  # (C,)
     comp_vertices: np.ndarray  # (C,)
@@ -218,7 +219,7 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
         faces, src, order, starts, edge_count, same_way, half_edge_edge, n_vertices
     )
     vertex_fans, fan_vertex, fan_of_corner = fans
-    loop_of_edge, loop_sizes, loop_first_half = loops
+    loop_of_edge, loop_sizes, loop_first_half, loop_closed = loops
 
     degree = np.bincount(edges.reshape(-1), minlength=n_vertices)
     on_nm = np.zeros(n_vertices, dtype=bool)
@@ -259,6 +260,7 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
         boundary_loop_of_edge=loop_of_edge,
         loop_sizes=loop_sizes,
         loop_component=loop_component,
+        loop_closed=loop_closed,
         comp_faces=comp_faces,
         comp_edges=comp_edges,
         comp_vertices=comp_vertices,
@@ -306,7 +308,7 @@ def _fans_and_loops(
     same_way: np.ndarray,
     half_edge_edge: np.ndarray,
     n_vertices: int,
-) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
     """Corner fans per vertex, and boundary loops traced through fans (not bare vertices).
 
     Corner 3f+k sits at vertex faces[f,k]; half-edge 3f+k starts at corner 3f+k and ends at
@@ -352,8 +354,12 @@ def _fans_and_loops(
         a_id = np.searchsorted(used, start_fan)
         b_id = np.searchsorted(used, end_fan)
         n_loops, node_loop = _components(used.size, a_id, b_id)
-        edge_loop = node_loop[a_id]
-        edge_loop = _first_use_order(edge_loop, n_loops)
+        raw_loop = node_loop[a_id]
+        nodes = np.bincount(node_loop, minlength=n_loops)
+        closes = nodes == np.bincount(raw_loop, minlength=n_loops)  # a cycle: as many ends as edges
+        edge_loop = _first_use_order(raw_loop, n_loops)
+        loop_closed = np.zeros(n_loops, dtype=bool)
+        loop_closed[edge_loop] = closes[raw_loop]
         boundary_edge_ids = half_edge_edge[bh]
         loop_of_edge[boundary_edge_ids] = edge_loop
         loop_sizes = np.bincount(edge_loop, minlength=n_loops)
@@ -362,4 +368,6 @@ def _fans_and_loops(
     else:
         loop_sizes = np.zeros(0, dtype=np.int64)
         loop_first_half = np.zeros(0, dtype=np.int64)
-    return (vertex_fans, fan_vertex, fan_of_corner), (loop_of_edge, loop_sizes, loop_first_half)
+        loop_closed = np.zeros(0, dtype=bool)
+    loops = (loop_of_edge, loop_sizes, loop_first_half, loop_closed)
+    return (vertex_fans, fan_vertex, fan_of_corner), loops

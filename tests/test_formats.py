@@ -361,7 +361,7 @@ def test_junit_failure_detail_and_hostile_name(batch) -> None:
     cases = {c.get("name"): c for c in root.iter("testcase")}
     box = cases[str(FIXTURES / "open_box.obj")]
     (failure,) = box.findall("failure")
-    assert failure.get("message") == "MC101 boundary-edge: 1 hole (4 boundary edges; loop sizes 4)"
+    assert failure.get("message") == "MC101 boundary-edge: 1 hole (loop sizes 4); 4 boundary edges in all"
     assert "[1, 2, 3, 4]" in failure.text
     hostile = next(name for name in cases if "ost" in name)
     assert hostile == printable(os.fsdecode(HOSTILE))
@@ -450,7 +450,7 @@ def test_github_hostile_name_round_trips(batch) -> None:
     assert properties["file"].endswith(', "q" 100%0A a:b=c \\x1b[31m \\udcff.obj')
     assert set(properties) == {"file", "title"}  # the comma and colon forged nothing
     assert (name, properties["title"]) == ("error", "MC101 boundary-edge")
-    assert message == "1 hole (4 boundary edges; loop sizes 4) [1, 2, 3, 4]"
+    assert message == "1 hole (loop sizes 4); 4 boundary edges in all [1, 2, 3, 4]"
 
 
 def test_github_quiet_keeps_only_failing_findings(batch) -> None:

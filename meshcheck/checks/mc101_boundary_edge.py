@@ -42,12 +42,19 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     boundary = np.flatnonzero(topo.edge_count == 1)
     if not boundary.size:
         return
-    sizes = np.sort(topo.loop_sizes)[::-1]
-    shown = ", ".join(str(int(s)) for s in sizes[:5]) + (", …" if sizes.size > 5 else "")
+    sizes = np.sort(topo.loop_sizes[topo.loop_closed])[::-1]
+    paths = int((~topo.loop_closed).sum())
     on_boundary = np.isin(topo.half_edge_edge, boundary).reshape(-1, 3).any(axis=1)
+    parts = []
+    if sizes.size:
+        shown = ", ".join(str(int(s)) for s in sizes[:5]) + (", …" if sizes.size > 5 else "")
+        parts.append(f"{plural(int(sizes.size), 'hole')} (loop sizes {shown})")
+    if paths:
+        parts.append(
+            f"{plural(paths, 'open boundary path')} ending at non-manifold edges or vertices"
+        )
     yield Diagnostic(
         int(boundary.size),
-        f"{plural(int(sizes.size), 'hole')} ({plural(int(boundary.size), 'boundary edge')}; "
-        f"loop sizes {shown})",
+        f"{'; '.join(parts)}; {plural(int(boundary.size), 'boundary edge')} in all",
         ctx.face_sample(np.flatnonzero(on_boundary)),
     )
