@@ -361,7 +361,8 @@ def test_junit_failure_detail_and_hostile_name(batch) -> None:
     cases = {c.get("name"): c for c in root.iter("testcase")}
     box = cases[str(FIXTURES / "open_box.obj")]
     (failure,) = box.findall("failure")
-    assert failure.get("message") == "MC101 boundary-edge: 1 hole (loop sizes 4); 4 boundary edges in all"
+    want = "MC101 boundary-edge: 1 hole (loop sizes 4); 4 boundary edges in all"
+    assert failure.get("message") == want
     assert "[1, 2, 3, 4]" in failure.text
     hostile = next(name for name in cases if "ost" in name)
     assert hostile == printable(os.fsdecode(HOSTILE))
