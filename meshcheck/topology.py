@@ -166,16 +166,19 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     dst = faces[:, [1, 2, 0]].reshape(-1)
     lo = np.minimum(src, dst)
     hi = np.maximum(src, dst)
+    del dst  # big meshes: every 3F-long temporary costs 24 bytes per triangle
     sorted_keys, order = _sort_keys(lo * max(n_vertices, 1) + hi)
     run_start = np.ones(sorted_keys.size, dtype=bool)
     run_start[1:] = sorted_keys[1:] != sorted_keys[:-1]
+    del sorted_keys
     edge_of_sorted = np.cumsum(run_start) - 1
     starts = np.flatnonzero(run_start)
-    edge_count = np.diff(np.append(starts, sorted_keys.size))
+    edge_count = np.diff(np.append(starts, order.size))
     half_edge_edge = np.empty(src.size, dtype=np.int64)
     half_edge_edge[order] = edge_of_sorted
     first_half = order[starts]
     edges = np.stack([lo[first_half], hi[first_half]], axis=1)
+    del lo, hi
 
     # manifold edges: the two half-edges are neighbours in sorted order
     manifold = starts[edge_count == 2]

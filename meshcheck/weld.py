@@ -63,9 +63,13 @@ def row_groups(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarra
         mixed += _rotl(bits[:, 1] * _M2, 21)
         mixed += _rotl(bits[:, 2] * _M3, 42)
         mixed = _fmix(mixed)
-    packed = np.sort((mixed & ~mask) | np.arange(count, dtype=np.uint64))
+    mixed &= ~mask
+    mixed |= np.arange(count, dtype=np.uint64)
+    mixed.sort()  # in place: big meshes keep one 8-byte-per-vertex key array, not three
+    packed = mixed
     order = (packed & mask).astype(np.int64)
-    run_key = packed >> np.uint64(index_bits)
+    packed >>= np.uint64(index_bits)
+    run_key = packed
     ordered_bits = np.take(bits, order, axis=0)
     same_key = run_key[1:] == run_key[:-1]
     same_point = same_key & _rows_equal(ordered_bits[1:], ordered_bits[:-1])
@@ -76,6 +80,7 @@ def row_groups(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarra
         same_point = (run_key[1:] == run_key[:-1]) & _rows_equal(
             ordered_bits[1:], ordered_bits[:-1]
         )
+    del ordered_bits, run_key, same_key
     new_group = np.concatenate(([True], ~same_point))
     if singles is not None:
         new_group |= singles[order]  # rows that must never group (NaN/inf coordinates)
