@@ -178,16 +178,14 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     welded = weld(mesh.vertices, options.weld, options.weld_tolerance)
     faces = welded.remap[mesh.faces]
     clock.lap("weld")
-    degenerate = (
-        (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
-    )
+    degenerate = topology.degenerate_mask(faces)
     analysed = np.flatnonzero(~degenerate)
     tri = faces[analysed]
     seen = np.zeros(welded.n_welded, dtype=bool)
     seen[faces.reshape(-1)] = True
     used_any = int(seen.sum())  # welded vertices used by any face, degenerate ones included
     file_vertex = _first_file_vertex(welded.remap, welded.n_welded)
-    duplicate = _duplicate_faces(tri, welded.n_welded)  # "earlier" means earlier in the file
+    duplicate = topology.repeated_faces(tri)  # "earlier" means earlier in the file
     if tri.shape[0] >= locality_min_faces():
         tri, analysed, duplicate, file_vertex = _reorder(
             mesh, tri, analysed, duplicate, file_vertex
@@ -286,26 +284,6 @@ def _first_file_vertex(remap: Any, n_welded: int) -> Any:
     first = np.empty(n_welded, dtype=np.int64)
     first[remap[::-1]] = np.arange(remap.size - 1, -1, -1, dtype=np.int64)
     return first
-
-
-def _duplicate_faces(tri: Any, n_vertices: int) -> Any:
-    """Analysed-face ids whose sorted vertex triple already occurred earlier."""
-    import numpy as np
-
-    from meshcheck.weld import row_groups
-
-    if tri.shape[0] < 2:
-        return np.zeros(0, dtype=np.int64)
-    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-    lo = np.minimum(np.minimum(a, b), c)
-    hi = np.maximum(np.maximum(a, b), c)
-    vertex_set = np.stack([lo, a + b + c - lo - hi, hi], axis=1)
-    group = row_groups(vertex_set)  # numbered by first use: a repeat has a group seen before
-    first_seen = np.maximum.accumulate(group)
-    repeat = np.ones(group.size, dtype=bool)
-    repeat[0] = False
-    repeat[1:] = group[1:] <= first_seen[:-1]
-    return np.flatnonzero(repeat)
 
 
 def _source_dict(mesh: Any) -> dict[str, Any]:

@@ -104,6 +104,30 @@ def _first_use_order(labels: np.ndarray, count: int) -> np.ndarray:
     return rank[labels]
 
 
+def degenerate_mask(faces: np.ndarray) -> np.ndarray:
+    """Triangles that use a vertex twice (they have no edges of their own to sort)."""
+    return (
+        (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
+    )
+
+
+def repeated_faces(faces: np.ndarray) -> np.ndarray:
+    """Ids of triangles on the same vertex set as an earlier one (any winding), ascending."""
+    from meshcheck.weld import row_groups
+
+    if faces.shape[0] < 2:
+        return np.zeros(0, dtype=np.int64)
+    a, b, c = faces[:, 0], faces[:, 1], faces[:, 2]
+    lo = np.minimum(np.minimum(a, b), c)
+    hi = np.maximum(np.maximum(a, b), c)
+    group = row_groups(np.stack([lo, a + b + c - lo - hi, hi], axis=1))
+    # groups are numbered by first use, so a repeat's group id was already seen before it
+    seen = np.maximum.accumulate(group)
+    repeat = np.zeros(group.size, dtype=bool)
+    repeat[1:] = group[1:] <= seen[:-1]
+    return np.flatnonzero(repeat)
+
+
 def _dense_labels(labels: np.ndarray, bound: int) -> tuple[np.ndarray, int]:
     """Renumber labels in 0..bound-1 to 0..k-1 keeping their order (no sort needed)."""
     present = np.zeros(bound + 1, dtype=bool)

@@ -115,21 +115,17 @@ class MeshState:
 
 
 def degenerate_mask(topo_faces: np.ndarray) -> np.ndarray:
-    """Faces that repeat a vertex (in position-welded ids)."""
-    f = topo_faces
-    return (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])
+    """Faces that repeat a vertex (in position-welded ids): the check's own rule."""
+    from meshcheck.topology import degenerate_mask as check_rule
+
+    return check_rule(topo_faces)
 
 
 def duplicate_mask(topo_faces: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     """Among `candidates` (bool), faces whose vertex set repeats an earlier candidate's."""
+    from meshcheck.topology import repeated_faces
+
     out = np.zeros(topo_faces.shape[0], dtype=bool)
     ids = np.flatnonzero(candidates)
-    if ids.size < 2:
-        return out
-    keys = np.ascontiguousarray(np.sort(topo_faces[ids], axis=1))
-    keys = keys.view(np.dtype((np.void, keys.dtype.itemsize * 3))).ravel()
-    order = np.argsort(keys, kind="stable")
-    repeat = np.zeros(ids.size, dtype=bool)
-    repeat[1:] = keys[order][1:] == keys[order][:-1]
-    out[ids[order[repeat]]] = True
+    out[ids[repeated_faces(topo_faces[ids])]] = True
     return out
