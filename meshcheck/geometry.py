@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from meshcheck import kernels
+
 
 @dataclass(frozen=True)
 class Geometry:
@@ -41,6 +43,23 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
             bbox_min = bbox_max = np.zeros(3)
         centre = (bbox_min + bbox_max) / 2 if finite else np.zeros(3)
         diagonal = float(np.linalg.norm(bbox_max - bbox_min)) if finite else float("nan")
+        extent = float((bbox_max - bbox_min).max()) if finite and points.size else 0.0
+        tiny_extent = extent != 0.0 and extent < 2.0**-500  # squared edges would underflow
+        if kernels.wanted(faces.shape[0]):
+            twice_area, lengths, angles, cross, volume_terms, all_finite = kernels.face_measures(
+                vertices, faces, centre
+            )
+            return Geometry(
+                bbox_min=bbox_min,
+                bbox_max=bbox_max,
+                diagonal=diagonal,
+                face_area=0.5 * twice_area,
+                edge_length=lengths,
+                corner_angle=angles,
+                cross=cross,
+                signed_volume_terms=volume_terms,
+                finite=finite and all_finite and not tiny_extent,
+            )
         columns = [np.ascontiguousarray(vertices[:, axis]) - centre[axis] for axis in range(3)]
         f0, f1, f2 = (np.ascontiguousarray(faces[:, k]) for k in range(3))
         p0 = [np.take(c, f0) for c in columns]
@@ -55,12 +74,11 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
         dots = (-_dot(e0, e2), -_dot(e1, e0), -_dot(e2, e1))
         angles = np.stack([np.arctan2(twice_area, d) for d in dots], axis=1)
         volume_terms = _dot(p0, normal) / 6.0
-        extent = float((bbox_max - bbox_min).max()) if finite and points.size else 0.0
         measurable = (
             finite
             and bool(np.isfinite(twice_area).all() and np.isfinite(lengths).all())
             and bool(np.isfinite(volume_terms).all())
-            and (extent == 0.0 or extent >= 2.0**-500)  # squared edges would underflow
+            and not tiny_extent
         )
     return Geometry(
         bbox_min=bbox_min,

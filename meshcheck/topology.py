@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from meshcheck import kernels
+
 
 @dataclass(frozen=True)
 class Topology:
@@ -74,6 +76,8 @@ def _components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
     root; edges inside one tree drop out. A few rounds for mesh graphs, no graph library (and
     no scipy import, which would cost more than the work on small meshes).
     """
+    if kernels.wanted(max(n, len(a))):
+        return kernels.components(n, a, b)
     parent = np.arange(n, dtype=np.int64)
     a = np.asarray(a, dtype=np.int64)
     b = np.asarray(b, dtype=np.int64)
@@ -182,6 +186,32 @@ def _sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.take(keys, order), order
 
 
+def _edge_table(lo: np.ndarray, hi: np.ndarray, n_vertices: int) -> tuple[np.ndarray, ...]:
+    """The one edge sort: half-edges in stable (lo, hi) order, and per unique edge its first
+    sorted position, multiplicity, first half-edge and (lo, hi); plus each half-edge's edge."""
+    if kernels.wanted(lo.size):
+        return kernels.edge_table(lo, hi, n_vertices)
+    sorted_keys, order = _sort_keys(lo * max(n_vertices, 1) + hi)
+    run_start = np.ones(sorted_keys.size, dtype=bool)
+    run_start[1:] = sorted_keys[1:] != sorted_keys[:-1]
+    del sorted_keys
+    starts = np.flatnonzero(run_start)
+    edge_count = np.diff(np.append(starts, order.size))
+    half_edge_edge = np.empty(order.size, dtype=np.int64)
+    half_edge_edge[order] = np.cumsum(run_start) - 1
+    first_half = order[starts]
+    edges = np.stack([lo[first_half], hi[first_half]], axis=1)
+    return order, starts, edge_count, half_edge_edge, edges, first_half
+
+
+def _later_in_runs(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Sorted positions of the 2nd, 3rd, … half-edge of the runs beginning at `starts`."""
+    extra = counts - 1
+    offsets = np.arange(int(extra.sum()), dtype=np.int64)
+    offsets -= np.repeat(np.cumsum(extra) - extra, extra)
+    return np.repeat(starts, extra) + 1 + offsets
+
+
 def build(faces: np.ndarray, n_vertices: int) -> Topology:
     """Compute the topology of triangles `faces` (F,3) over vertex ids 0..n_vertices-1."""
     faces = np.ascontiguousarray(faces, dtype=np.int64)
@@ -191,24 +221,16 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     lo = np.minimum(src, dst)
     hi = np.maximum(src, dst)
     del dst  # big meshes: every 3F-long temporary costs 24 bytes per triangle
-    sorted_keys, order = _sort_keys(lo * max(n_vertices, 1) + hi)
-    run_start = np.ones(sorted_keys.size, dtype=bool)
-    run_start[1:] = sorted_keys[1:] != sorted_keys[:-1]
-    del sorted_keys
-    edge_of_sorted = np.cumsum(run_start) - 1
-    starts = np.flatnonzero(run_start)
-    edge_count = np.diff(np.append(starts, order.size))
-    half_edge_edge = np.empty(src.size, dtype=np.int64)
-    half_edge_edge[order] = edge_of_sorted
-    first_half = order[starts]
-    edges = np.stack([lo[first_half], hi[first_half]], axis=1)
+    order, starts, edge_count, half_edge_edge, edges, first_half = _edge_table(lo, hi, n_vertices)
     del lo, hi
 
     # manifold edges: the two half-edges are neighbours in sorted order
-    manifold = starts[edge_count == 2]
+    manifold_edges = np.flatnonzero(edge_count == 2)
+    manifold = starts[manifold_edges]
     h1, h2 = order[manifold], order[manifold + 1]
     same_way = src[h1] == src[h2]
-    inconsistent_edges = np.flatnonzero(edge_count == 2)[same_way]
+    inconsistent_edges = manifold_edges[same_way]
+    del manifold_edges, manifold
 
     # orientation double cover: node f = face kept, node f+F = face flipped
     f1, f2 = h1 // 3, h2 // 3
@@ -220,30 +242,34 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
             np.concatenate([f1, f1 + n_faces]),
             np.concatenate([other, other_flipped]),
         )
+        kept, flipped = cover[:n_faces], cover[n_faces:]
+        face_in_nonorientable = kept == flipped
+        patch, n_patches = _dense_labels(np.minimum(kept, flipped), 2 * n_faces)
+        in_second = (kept > flipped) & ~face_in_nonorientable
+        second_count = np.bincount(patch, weights=in_second, minlength=n_patches)
+        patch_size = np.bincount(patch, minlength=n_patches)
+        flip_second = second_count * 2 <= patch_size  # flip the minority (ties: the second)
+        face_flip = np.where(flip_second[patch], in_second, ~in_second & ~face_in_nonorientable)
     else:  # consistent winding: the cover is two copies of the face graph, label one
-        n_patch, labels = _components(n_faces, f1, f2)
-        cover = np.concatenate([labels, labels + n_patch])
-    kept, flipped = cover[:n_faces], cover[n_faces:]
-    face_in_nonorientable = kept == flipped
-    patch_raw = np.minimum(kept, flipped)
-    patch, n_patches = _dense_labels(patch_raw, 2 * n_faces)
-    in_second = (kept > flipped) & ~face_in_nonorientable
-    second_count = np.bincount(patch, weights=in_second, minlength=n_patches)
-    patch_size = np.bincount(patch, minlength=n_patches)
-    flip_second = second_count * 2 <= patch_size  # flip the minority (ties: the second group)
-    face_flip = np.where(flip_second[patch], in_second, ~in_second & ~face_in_nonorientable)
+        n_patches, patch = _components(n_faces, f1, f2)
+        face_in_nonorientable = np.zeros(n_faces, dtype=bool)
+        face_flip = np.zeros(n_faces, dtype=bool)
+    del f1, f2
 
     # components: patches joined across non-manifold edges (consecutive half-edges of a run)
-    heavy_pos = np.flatnonzero(~run_start)
-    heavy_pos = heavy_pos[edge_count[edge_of_sorted[heavy_pos]] > 2]
-    pa = patch[order[heavy_pos - 1] // 3]
-    pb = patch[order[heavy_pos] // 3]
+    heavy = edge_count > 2
+    if heavy.any():
+        heavy_pos = _later_in_runs(starts[heavy], edge_count[heavy])
+        pa = patch[order[heavy_pos - 1] // 3]
+        pb = patch[order[heavy_pos] // 3]
+    else:
+        pa = pb = np.zeros(0, dtype=np.int64)
     n_comp, patch_comp = _components(n_patches, pa, pb)
     face_component = patch_comp[patch]
     face_component = _first_use_order(face_component, n_comp) if n_faces else face_component
 
     fans, loops = _fans_and_loops(
-        faces, src, order, starts, edge_count, same_way, half_edge_edge, n_vertices
+        src, order, starts, edge_count, h1, h2, same_way, half_edge_edge, n_vertices
     )
     vertex_fans, fan_vertex, fan_of_corner = fans
     loop_of_edge, loop_sizes, loop_first_half, loop_closed = loops
@@ -327,11 +353,12 @@ def _rotation_fans(
 
 
 def _fans_and_loops(
-    faces: np.ndarray,
     src: np.ndarray,
     order: np.ndarray,
     starts: np.ndarray,
     edge_count: np.ndarray,
+    h1: np.ndarray,
+    h2: np.ndarray,
     same_way: np.ndarray,
     half_edge_edge: np.ndarray,
     n_vertices: int,
@@ -347,10 +374,10 @@ def _fans_and_loops(
     def next_corner(h: np.ndarray) -> np.ndarray:
         return h + np.where(h % 3 == 2, -2, 1)
 
-    manifold = starts[edge_count == 2]
-    h1, h2 = order[manifold], order[manifold + 1]
-    fan_label = None
-    if src.size and not same_way.any():
+    fan_label, n_fans = None, None
+    if src.size and not same_way.any() and kernels.wanted(src.size):
+        fan_label, n_fans = kernels.rotation_fans(src.size, h1, h2)
+    elif src.size and not same_way.any():
         largest = int(np.bincount(src).max())  # corners at one vertex bound any fan's length
         fan_label = _rotation_fans(src.size, h1, h2, next_corner, largest)
     if fan_label is None:
@@ -359,7 +386,7 @@ def _fans_and_loops(
             [np.where(same_way, h2, next_corner(h2)), np.where(same_way, next_corner(h2), h2)]
         )
         n_fans, fan_label = _components(src.size, a, b)
-    else:
+    elif n_fans is None:
         fan_label, n_fans = _dense_labels(fan_label, src.size)
     fan_vertex = np.zeros(n_fans, dtype=np.int64)
     fan_vertex[fan_label] = src

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from meshcheck import kernels
+
 
 @dataclass(frozen=True)
 class Weld:
@@ -55,6 +57,8 @@ def row_groups(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarra
     count = rows.shape[0]
     if count == 0:
         return np.zeros(0, dtype=np.int64)
+    if count < 2**31 and kernels.wanted(count):
+        return kernels.group_rows(rows, singles)
     bits = np.ascontiguousarray(rows).view(np.uint64).reshape(count, 3)
     index_bits = max(1, (count - 1).bit_length())
     mask = np.uint64((1 << index_bits) - 1)

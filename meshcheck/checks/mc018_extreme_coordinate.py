@@ -48,6 +48,8 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
         return
     precision = ctx.mesh.source.float_precision
     tiny = float(np.finfo(np.float32 if precision == "float32" else np.float64).tiny)
+    if ctx.weld.mode == "exact" and not _any_extreme(vertices[ctx.file_vertex], tiny):
+        return  # every file vertex has the coordinates of one welded vertex: check those
     magnitude = np.abs(vertices)
     finite_mask = np.isfinite(magnitude)
     finite = magnitude.reshape(-1) if finite_mask.all() else magnitude[finite_mask]
@@ -77,3 +79,13 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
             "usually misread binary data",
             tuple(int(i) for i in subnormal[: ctx.options.sample_size]),
         )
+
+
+def _any_extreme(vertices, tiny: float) -> bool:
+    import numpy as np
+
+    magnitude = np.abs(vertices)
+    finite = magnitude[np.isfinite(magnitude)]
+    if not finite.size:
+        return False
+    return bool(finite.max() >= HUGE or np.where(finite > 0, finite, np.inf).min() < tiny)

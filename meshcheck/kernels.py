@@ -1,0 +1,114 @@
+"""Compiled kernels for big meshes: the same answers as the numpy code, in single passes.
+
+numpy has no hash table and no union-find, so on millions of triangles the whole-array code
+pays for sorts and for many passes of random gathers. These numba kernels do the three jobs
+that dominate — grouping equal rows (the weld, repeated faces), sorting half-edge keys, and
+connected components — in one or two passes each. They are used only from `MIN_FACES` faces
+on (below that, importing numba costs more than it saves) and only when numba imports; the
+results are identical to the numpy path, which the tests check kernel by kernel.
+"""
+
+from __future__ import annotations
+
+import os
+from functools import cache
+from types import ModuleType
+
+import numpy as np
+
+#: array length from which a process loads the kernels (importing numba and its first
+#: dispatch cost ~0.4 s, about what the numpy path spends on this many elements)
+MIN_ELEMENTS = 600_000
+#: once loaded, kernels are faster than the numpy path from about this many elements
+MIN_ELEMENTS_LOADED = 20_000
+
+_loaded = False
+
+
+def wanted(elements: int) -> bool:
+    """Whether work on arrays of `elements` rows should go to the compiled kernels.
+
+    MESHCHECK_KERNELS=numpy or =numba forces a path (tests compare the two); the default
+    loads numba for big arrays only, so small files never pay for its import.
+    """
+    setting = os.environ.get("MESHCHECK_KERNELS", "auto")
+    if setting == "numpy":
+        return False
+    if setting == "numba":
+        return available()
+    if elements >= MIN_ELEMENTS or (_loaded and elements >= MIN_ELEMENTS_LOADED):
+        return available()
+    return False
+
+
+@cache
+def available() -> bool:
+    global _loaded
+    _loaded = _compiled() is not None
+    return _loaded
+
+
+@cache
+def _compiled() -> ModuleType | None:
+    """The compiled module, or None when numba is missing or cannot compile here."""
+    try:
+        from meshcheck import _numba_kernels as compiled
+
+        _warm_up(compiled)
+    except Exception:  # no numba, no LLVM here, or no memory to compile: numpy still works
+        return None
+    return compiled
+
+
+def _warm_up(compiled: ModuleType) -> None:
+    """Load (or compile, the first time) every kernel now, on tiny inputs, so a failure to
+    compile shows here — and the numpy path takes over — rather than mid-analysis."""
+    pair = np.array([0, 1], dtype=np.int64)
+    compiled.group_rows(np.zeros((2, 3), dtype=np.uint64), np.zeros(0, dtype=np.bool_))
+    compiled.edge_table(pair, pair + 1, 3)
+    compiled.components(2, pair, pair[::-1].copy())
+    compiled.rotation_fans(3, pair[:1], pair[1:])
+    compiled.face_measures(np.eye(3), np.array([[0, 1, 2]], dtype=np.int64), np.zeros(3))
+
+
+def group_rows(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarray:
+    """Ids of bit-identical 3-wide 8-byte rows, numbered by first appearance (see weld)."""
+    if rows.shape[0] >= 2**31:
+        raise ValueError("group_rows kernel holds row ids in 32 bits")
+    bits = np.ascontiguousarray(rows).view(np.uint64).reshape(rows.shape[0], 3)
+    never = np.zeros(0, dtype=np.bool_) if singles is None else np.ascontiguousarray(singles)
+    return _compiled().group_rows(bits, never)
+
+
+def edge_table(lo: np.ndarray, hi: np.ndarray, n_vertices: int) -> tuple[np.ndarray, ...]:
+    """(order, starts, edge_count, half_edge_edge, edges, first_half): see topology."""
+    return _compiled().edge_table(
+        np.ascontiguousarray(lo, dtype=np.int64),
+        np.ascontiguousarray(hi, dtype=np.int64),
+        n_vertices,
+    )
+
+
+def components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components, labelled densely in order of each component's smallest node."""
+    labels, count = _compiled().components(
+        n, np.ascontiguousarray(a, dtype=np.int64), np.ascontiguousarray(b, dtype=np.int64)
+    )
+    return int(count), labels
+
+
+def rotation_fans(n: int, h1: np.ndarray, h2: np.ndarray) -> tuple[np.ndarray, int]:
+    """Dense fan labels of the n corners of a consistently wound mesh (see topology)."""
+    labels, count = _compiled().rotation_fans(
+        n, np.ascontiguousarray(h1, dtype=np.int64), np.ascontiguousarray(h2, dtype=np.int64)
+    )
+    return labels, int(count)
+
+
+def face_measures(points: np.ndarray, faces: np.ndarray, centre: np.ndarray) -> tuple:
+    """(twice_area, lengths, angles, normal, volume_terms, all_finite): see geometry."""
+    return _compiled().face_measures(
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(faces, dtype=np.int64),
+        np.ascontiguousarray(centre, dtype=np.float64),
+    )
