@@ -185,13 +185,12 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     seen[faces.reshape(-1)] = True
     used_any = int(seen.sum())  # welded vertices used by any face, degenerate ones included
     file_vertex = _first_file_vertex(welded.remap, welded.n_welded)
-    duplicate = topology.repeated_faces(tri)  # "earlier" means earlier in the file
     if tri.shape[0] >= locality_min_faces():
-        tri, analysed, duplicate, file_vertex = _reorder(
-            mesh, tri, analysed, duplicate, file_vertex
-        )
+        tri, analysed, file_vertex = _reorder(mesh, tri, analysed, file_vertex)
         clock.lap("reorder")
     topo = topology.build(tri, welded.n_welded)
+    # "earlier" means earlier in the file; `analysed` holds each face's file position
+    duplicate = topology.repeated_faces(tri, topo.twin_candidates, analysed)
     clock.lap("topology")
     used = np.zeros(welded.n_welded, dtype=bool)
     used[tri.reshape(-1)] = True
@@ -254,7 +253,7 @@ def locality_min_faces() -> int:
     return locality.MIN_FACES
 
 
-def _reorder(mesh: Any, tri: Any, analysed: Any, duplicate: Any, file_vertex: Any):
+def _reorder(mesh: Any, tri: Any, analysed: Any, file_vertex: Any):
     """Renumber welded vertices and analysed faces along a space-filling curve.
 
     The maps back to the file are carried along (`analysed` → triangle, `file_vertex` →
@@ -266,16 +265,9 @@ def _reorder(mesh: Any, tri: Any, analysed: Any, duplicate: Any, file_vertex: An
     from meshcheck.locality import spatial_order
 
     rank, face_order, tri = spatial_order(mesh.vertices[file_vertex], tri)
-    position = np.empty(face_order.size, dtype=np.int64)
-    position[face_order] = np.arange(face_order.size, dtype=np.int64)
     old_of_new = np.empty(rank.size, dtype=np.int64)
     old_of_new[rank] = np.arange(rank.size, dtype=np.int64)
-    return (
-        tri,
-        analysed[face_order],
-        np.sort(position[duplicate]),
-        file_vertex[old_of_new],
-    )
+    return tri, analysed[face_order], file_vertex[old_of_new]
 
 
 def _first_file_vertex(remap: Any, n_welded: int) -> Any:

@@ -46,6 +46,7 @@ class Topology:
     comp_loops: np.ndarray  # (C,)
     comp_orientable: np.ndarray  # (C,) bool
     comp_pinched: np.ndarray  # (C,) bool: some vertex has more than one fan within it
+    twin_candidates: np.ndarray  # face ids that could repeat another's vertex set (see build)
 
     @property
     def n_faces(self) -> int:
@@ -115,10 +116,20 @@ def degenerate_mask(faces: np.ndarray) -> np.ndarray:
     )
 
 
-def repeated_faces(faces: np.ndarray) -> np.ndarray:
-    """Ids of triangles on the same vertex set as an earlier one (any winding), ascending."""
+def repeated_faces(
+    faces: np.ndarray, candidates: np.ndarray | None = None, file_rank: np.ndarray | None = None
+) -> np.ndarray:
+    """Ids of triangles on the same vertex set as an earlier one (any winding), ascending.
+
+    `candidates` (a Topology's `twin_candidates`) limits the search to faces that can have
+    a twin; "earlier" follows `file_rank` (each face's position in the file) when given.
+    """
     from meshcheck.weld import row_groups
 
+    if candidates is not None:
+        if file_rank is not None:
+            candidates = candidates[np.argsort(file_rank[candidates], kind="stable")]
+        return np.sort(candidates[repeated_faces(faces[candidates])])
     if faces.shape[0] < 2:
         return np.zeros(0, dtype=np.int64)
     a, b, c = faces[:, 0], faces[:, 1], faces[:, 2]
@@ -204,6 +215,11 @@ def _edge_table(lo: np.ndarray, hi: np.ndarray, n_vertices: int) -> tuple[np.nda
     return order, starts, edge_count, half_edge_edge, edges, first_half
 
 
+def _opposite(h: np.ndarray) -> np.ndarray:
+    """The corner opposite half-edge h = 3f+k (corner k+2 of the same face)."""
+    return h + np.where(h % 3 == 0, 2, -1)
+
+
 def _later_in_runs(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     """Sorted positions of the 2nd, 3rd, … half-edge of the runs beginning at `starts`."""
     extra = counts - 1
@@ -232,6 +248,16 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     inconsistent_edges = manifold_edges[same_way]
     del manifold_edges, manifold
 
+    # two faces on one vertex set share all three edges: across a manifold edge they have
+    # the same opposite vertex (a pillow); otherwise their edges are non-manifold
+    pillow = src[_opposite(h1)] == src[_opposite(h2)]
+    heavy = edge_count > 2
+    heavy_pos = _later_in_runs(starts[heavy], edge_count[heavy]) if heavy.any() else starts[:0]
+    twin_candidates = np.unique(
+        np.concatenate([h1[pillow], h2[pillow], order[starts[heavy]], order[heavy_pos]]) // 3
+    )
+    del pillow
+
     # orientation double cover: node f = face kept, node f+F = face flipped
     f1, f2 = h1 // 3, h2 // 3
     if same_way.any():
@@ -257,9 +283,7 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     del f1, f2
 
     # components: patches joined across non-manifold edges (consecutive half-edges of a run)
-    heavy = edge_count > 2
     if heavy.any():
-        heavy_pos = _later_in_runs(starts[heavy], edge_count[heavy])
         pa = patch[order[heavy_pos - 1] // 3]
         pb = patch[order[heavy_pos] // 3]
     else:
@@ -322,6 +346,7 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
         comp_loops=comp_loops,
         comp_orientable=nonorientable_comp == 0,
         comp_pinched=comp_pinched,
+        twin_candidates=twin_candidates,
     )
 
 

@@ -82,10 +82,12 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
 
 
 def _any_extreme(vertices, tiny: float) -> bool:
+    """Whether some coordinate may be huge or subnormal (True also for NaN/inf: look closer)."""
     import numpy as np
 
     magnitude = np.abs(vertices)
-    finite = magnitude[np.isfinite(magnitude)]
-    if not finite.size:
-        return False
-    return bool(finite.max() >= HUGE or np.where(finite > 0, finite, np.inf).min() < tiny)
+    largest = magnitude.max(initial=0.0)
+    if not largest < HUGE:  # also NaN and inf, which the full pass sets aside
+        return True
+    small = magnitude < tiny
+    return bool(small.any() and (magnitude[small] > 0).any())

@@ -37,10 +37,12 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     stored = ctx.mesh.stored_normals
     if stored is None or not ctx.geom.finite or ctx.topo.n_faces == 0:
         return
-    normals = stored[ctx.analysed_faces]
+    normals = np.take(stored, ctx.analysed_faces, axis=0)
+    n0, n1, n2 = (normals[:, k] for k in range(3))
+    cross = ctx.geom.cross
     with np.errstate(all="ignore"):
-        dot = np.einsum("ij,ij->i", normals, ctx.geom.cross)
-    judged = (np.abs(normals).sum(axis=1) > 0) & ~ctx.zero_area
+        dot = n0 * cross[:, 0] + n1 * cross[:, 1] + n2 * cross[:, 2]
+        judged = (np.abs(n0) + np.abs(n1) + np.abs(n2) > 0) & ~ctx.zero_area
     against = np.flatnonzero(judged & (dot < 0))
     if against.size:
         yield Diagnostic(
