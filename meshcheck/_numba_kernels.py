@@ -227,7 +227,8 @@ def rotation_fans(n, h1, h2):
 @nb.njit(**_JIT)
 def face_measures(points, faces, centre):
     """= geometry.measure's face arrays, the same operations in the same order per face:
-    (twice_area, edge lengths, corner angles, normal e0 × −e2, volume terms, all finite)."""
+    (twice_area, edge lengths, corner angles, normal e0 × −e2, volume terms, all finite).
+    Bit-identical but for the angles: numpy's vectorised atan2 and libm's differ by ≤ 1 ulp."""
     n = faces.shape[0]
     twice_area = np.empty(n)
     lengths = np.empty((n, 3))

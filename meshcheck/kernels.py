@@ -5,7 +5,8 @@ pays for sorts and for many passes of random gathers. These numba kernels do the
 that dominate — grouping equal rows (the weld, repeated faces), sorting half-edge keys, and
 connected components — in one or two passes each. They are used only from `MIN_FACES` faces
 on (below that, importing numba costs more than it saves) and only when numba imports; the
-results are identical to the numpy path, which the tests check kernel by kernel.
+results are identical to the numpy path (corner angles to 1 ulp), which tests/test_kernels.py
+checks kernel by kernel, and geometry.measure as a whole.
 """
 
 from __future__ import annotations

@@ -1,0 +1,106 @@
+"""The compiled kernels give exactly the numpy path's answers (meshcheck.kernels).
+
+Each test computes the same thing twice, with MESHCHECK_KERNELS=numpy and =numba, and
+compares every array bit for bit. Skipped when numba is not installed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+from meshcheck import check_file, geometry, kernels, topology, weld
+from tests.test_property import damaged_surface, torus
+
+pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
+
+
+def _both(monkeypatch, compute):
+    monkeypatch.setenv("MESHCHECK_KERNELS", "numpy")
+    plain = compute()
+    monkeypatch.setenv("MESHCHECK_KERNELS", "numba")
+    compiled = compute()
+    return plain, compiled
+
+
+def _assert_same_topology(a: topology.Topology, b: topology.Topology) -> None:
+    for field in dataclasses.fields(topology.Topology):
+        x, y = getattr(a, field.name), getattr(b, field.name)
+        if isinstance(x, np.ndarray):
+            assert x.dtype.kind == y.dtype.kind, field.name
+            np.testing.assert_array_equal(x, y, err_msg=field.name)
+        else:
+            assert x == y, field.name
+
+
+@settings(
+    max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(damaged_surface())
+def test_topology_is_identical(monkeypatch, surface) -> None:
+    """Boundaries, non-manifold edges, pinches, flips and duplicates: every field equal."""
+    _, faces = surface
+    good = faces[~topology.degenerate_mask(faces)]
+    n = int(faces.max()) + 1 if faces.size else 0
+    plain, compiled = _both(monkeypatch, lambda: topology.build(good, n))
+    _assert_same_topology(plain, compiled)
+    dup_plain, dup_compiled = _both(
+        monkeypatch, lambda: topology.repeated_faces(good, plain.twin_candidates)
+    )
+    np.testing.assert_array_equal(dup_plain, dup_compiled)
+    np.testing.assert_array_equal(dup_plain, topology.repeated_faces(good))
+
+
+def test_fans_and_components_on_a_big_vertex_fan(monkeypatch) -> None:
+    """A cone of 200 triangles: one vertex with a bucket above the insertion-sort size."""
+    k = 200
+    faces = np.array([[0, 1 + i, 1 + (i + 1) % k] for i in range(k)])
+    faces = np.concatenate([faces, [[1 + (i + 1) % k, 1 + i, k + 1] for i in range(k)]])
+    faces = faces[np.random.default_rng(3).permutation(len(faces))]
+    plain, compiled = _both(monkeypatch, lambda: topology.build(faces, k + 2))
+    _assert_same_topology(plain, compiled)
+    assert compiled.n_components == 1 and compiled.vertex_degree[0] == k
+    assert int(compiled.vertex_fans.sum()) == k + 2  # closed sphere: one fan per vertex
+
+
+def test_weld_groups_are_identical(monkeypatch) -> None:
+    rng = np.random.default_rng(7)
+    points = rng.integers(0, 50, size=(5000, 3)).astype(np.float64)
+    points[rng.integers(0, 5000, 40)] = np.nan
+    points[rng.integers(0, 5000, 40), 1] = -0.0
+    points[rng.integers(0, 5000, 40), 2] = np.inf
+    plain, compiled = _both(monkeypatch, lambda: weld.exact_groups(points))
+    np.testing.assert_array_equal(plain, compiled)
+    finite = np.isfinite(points).all(axis=1)
+    assert np.unique(compiled[~finite]).size == int((~finite).sum())  # never welded
+
+
+def test_face_measures_are_identical(monkeypatch) -> None:
+    verts, faces = torus(40, 30)
+    verts = verts * 1e3 + 12345.678
+    used = np.ones(len(verts), dtype=bool)
+    plain, compiled = _both(monkeypatch, lambda: geometry.measure(verts, faces, used))
+    for field in dataclasses.fields(geometry.Geometry):
+        x, y = getattr(plain, field.name), getattr(compiled, field.name)
+        if field.name == "corner_angle":  # numpy's SIMD atan2 and libm's may differ by 1 ulp
+            np.testing.assert_allclose(x, y, rtol=2.5e-16, atol=0)
+        elif isinstance(x, np.ndarray):
+            np.testing.assert_array_equal(x, y, err_msg=field.name)
+        else:
+            assert x == y, field.name
+
+
+def test_every_fixture_report_is_identical(monkeypatch) -> None:
+    from pathlib import Path
+
+    fixtures = sorted(
+        p for p in (Path(__file__).parent.parent / "fixtures").iterdir() if p.is_file()
+    )
+    meshes = [p for p in fixtures if p.suffix.lower() in {".stl", ".obj", ".ply", ".off"}]
+    assert len(meshes) >= 30
+    for path in meshes:
+        plain, compiled = _both(monkeypatch, lambda p=path: check_file(str(p)).to_dict())
+        assert plain == compiled, path.name
