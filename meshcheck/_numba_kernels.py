@@ -35,9 +35,17 @@ def _hash3(x, y, z):
     return h ^ (h >> _S31)
 
 
+_SIGN = np.uint64(0x8000000000000000)
+_EXPONENT = np.uint64(0x7FF0000000000000)
+
+
 @nb.njit(**_JIT)
-def group_rows(bits, singles):
-    """= weld.row_groups: open addressing on the rows' bits, ids in order of first use."""
+def group_rows(bits, singles, as_float):
+    """= weld.row_groups: open addressing on the rows' bits, ids in order of first use.
+
+    With `as_float` the rows are float64 bit patterns and get weld.exact_groups' rules
+    without a cleaned copy: -0.0 equals 0.0, and a row with NaN or ±inf is its own group.
+    """
     n = bits.shape[0]
     size = 1
     while size < 2 * n:
@@ -48,11 +56,18 @@ def group_rows(bits, singles):
     has_singles = singles.size > 0
     next_id = 0
     for i in range(n):
-        if has_singles and singles[i]:
+        x, y, z = bits[i, 0], bits[i, 1], bits[i, 2]
+        single = has_singles and singles[i]
+        if as_float:
+            single = single or (x & _EXPONENT) == _EXPONENT or (y & _EXPONENT) == _EXPONENT
+            single = single or (z & _EXPONENT) == _EXPONENT
+            x = np.uint64(0) if x == _SIGN else x
+            y = np.uint64(0) if y == _SIGN else y
+            z = np.uint64(0) if z == _SIGN else z
+        if single:
             group[i] = next_id
             next_id += 1
             continue
-        x, y, z = bits[i, 0], bits[i, 1], bits[i, 2]
         slot = _hash3(x, y, z) & mask
         while True:
             j = table[slot]
@@ -61,7 +76,12 @@ def group_rows(bits, singles):
                 group[i] = next_id
                 next_id += 1
                 break
-            if bits[j, 0] == x and bits[j, 1] == y and bits[j, 2] == z:
+            u, v, w = bits[j, 0], bits[j, 1], bits[j, 2]
+            if as_float:
+                u = np.uint64(0) if u == _SIGN else u
+                v = np.uint64(0) if v == _SIGN else v
+                w = np.uint64(0) if w == _SIGN else w
+            if u == x and v == y and w == z:
                 group[i] = group[j]
                 break
             slot = (slot + np.uint64(1)) & mask
@@ -69,27 +89,33 @@ def group_rows(bits, singles):
 
 
 @nb.njit(**_JIT)
-def edge_table(lo, hi, n_vertices):
+def edge_table(faces, n_vertices):
     """= topology._edge_table on the numpy path: half-edges in stable (lo, hi) order, and
     per unique edge its first sorted position, multiplicity, first half-edge and (lo, hi).
 
-    A counting sort by `lo` (stable) that carries `hi` along, then each bucket — about six
-    half-edges on a mesh — sorted by `hi` by insertion (a stable merge sort for a vertex with
-    many edges); runs of equal `hi` in a bucket are the edges.
+    Half-edge 3f+k runs from corner k to k+1 of face f. A counting sort by `lo` (stable)
+    that carries `hi` along, then each bucket — about six half-edges on a mesh — sorted by
+    `hi` by insertion (a stable merge sort for a vertex with many edges); runs of equal
+    `hi` in a bucket are the edges. No (lo, hi) arrays are built: 16 bytes per half-edge.
     """
-    n = lo.size
+    n = faces.shape[0] * 3
     start = np.zeros(n_vertices + 1, dtype=np.int64)
-    for i in range(n):
-        start[lo[i] + 1] += 1
+    for f in range(faces.shape[0]):
+        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+        start[min(a, b) + 1] += 1
+        start[min(b, c) + 1] += 1
+        start[min(c, a) + 1] += 1
     for v in range(n_vertices):
         start[v + 1] += start[v]
     fill = start[:-1].copy()
     order = np.empty(n, dtype=np.int64)
     key = np.empty(n, dtype=np.int64)
     for i in range(n):
-        v = lo[i]
+        f, k = i // 3, i % 3
+        a, b = faces[f, k], faces[f, (k + 1) % 3]
+        v = min(a, b)
         order[fill[v]] = i
-        key[fill[v]] = hi[i]
+        key[fill[v]] = max(a, b)
         fill[v] += 1
     n_edges = 0
     for v in range(n_vertices):
@@ -168,54 +194,63 @@ def components(n, a, b):
 
 
 @nb.njit(**_JIT)
+def _successor(partner, c):
+    """The next corner around c's vertex: the corner that ends c's partner half-edge."""
+    p = partner[c]
+    if p < 0:
+        return c  # c's outgoing edge is a boundary or non-manifold: an open fan ends here
+    return p - 2 if p % 3 == 2 else p + 1
+
+
+@nb.njit(**_JIT)
 def rotation_fans(n, h1, h2):
     """= topology._rotation_fans + _dense_labels: fan ids of corners, by walking each cycle
-    or path of the rotation successor once (cycles labelled by their smallest corner, paths
-    by their end corner, then numbered densely in the order of those labels)."""
+    or path of the rotation successor (cycles labelled by their smallest corner, paths by
+    their end corner, then numbered densely in the order of those labels).
+
+    The successor is injective away from path ends, so a walk from an unlabelled corner
+    returns to it (a cycle), stops at a path end, or meets a labelled corner: two walks per
+    start (find the label, then write it) and no stack.
+    """
     partner = np.full(n, -1, dtype=np.int64)
     for i in range(h1.size):
         partner[h1[i]] = h2[i]
         partner[h2[i]] = h1[i]
-    succ = np.empty(n, dtype=np.int64)
-    for c in range(n):
-        p = partner[c]
-        if p < 0:
-            succ[c] = c
-        elif p % 3 == 2:
-            succ[c] = p - 2
-        else:
-            succ[c] = p + 1
     label = np.full(n, -1, dtype=np.int64)
-    stack = np.empty(n, dtype=np.int64)
     for c in range(n):
         if label[c] >= 0:
             continue
-        top = 0
         v = c
+        smallest = c
         found = -1
-        while True:
+        for _ in range(n):
             if label[v] >= 0:
                 found = label[v]
                 break
-            if label[v] == -2:  # back on this walk: a cycle; its label is its smallest corner
-                found = v
-                for k in range(top):
-                    found = min(found, stack[k])
-                break
-            stack[top] = v
-            top += 1
-            if succ[v] == v:  # the end of an open fan
+            s = _successor(partner, v)
+            if s == v:
                 found = v
                 break
-            label[v] = -2
-            v = succ[v]
-        for k in range(top):
-            label[stack[k]] = found
-    present = np.zeros(n + 1, dtype=np.int64)
+            if s == c:
+                found = smallest
+                break
+            v = s
+            smallest = min(smallest, v)
+        if found < 0:
+            raise ValueError("rotation successor is not a partial permutation")
+        v = c
+        while label[v] < 0:
+            label[v] = found
+            s = _successor(partner, v)
+            if s == v:
+                break
+            v = s
+    present = partner  # no longer needed: reuse it for the dense renumbering
+    present[:] = 0
     for c in range(n):
         present[label[c]] = 1
     count = 0
-    for c in range(n + 1):
+    for c in range(n):
         if present[c]:
             present[c] = count
             count += 1
@@ -268,3 +303,28 @@ def face_measures(points, faces, centre):
         if not (ok and np.isfinite(l0) and np.isfinite(l1) and np.isfinite(l2)):
             finite = False
     return twice_area, lengths, angles, normal, volume, finite
+
+
+@nb.njit(**_JIT)
+def faces_by_first_vertex(rank, faces):
+    """= locality's (stable argsort of each renumbered face's smallest id, faces renumbered
+    and put in that order), by one counting sort instead of a gather, a sort and a take."""
+    n = faces.shape[0]
+    count = np.zeros(rank.size + 1, dtype=np.int64)
+    first = np.empty(n, dtype=np.int64)
+    for f in range(n):
+        m = min(rank[faces[f, 0]], rank[faces[f, 1]], rank[faces[f, 2]])
+        first[f] = m
+        count[m + 1] += 1
+    for v in range(rank.size):
+        count[v + 1] += count[v]
+    order = np.empty(n, dtype=np.int64)
+    out = np.empty((n, 3), dtype=np.int64)
+    for f in range(n):
+        pos = count[first[f]]
+        count[first[f]] += 1
+        order[pos] = f
+        out[pos, 0] = rank[faces[f, 0]]
+        out[pos, 1] = rank[faces[f, 1]]
+        out[pos, 2] = rank[faces[f, 2]]
+    return order, out

@@ -65,29 +65,30 @@ def _warm_up(compiled: ModuleType) -> None:
     """Load (or compile, the first time) every kernel now, on tiny inputs, so a failure to
     compile shows here — and the numpy path takes over — rather than mid-analysis."""
     pair = np.array([0, 1], dtype=np.int64)
-    compiled.group_rows(np.zeros((2, 3), dtype=np.uint64), np.zeros(0, dtype=np.bool_))
-    compiled.edge_table(pair, pair + 1, 3)
+    compiled.group_rows(np.zeros((2, 3), dtype=np.uint64), np.zeros(0, dtype=np.bool_), True)
+    compiled.edge_table(np.array([[0, 1, 2]], dtype=np.int64), 3)
     compiled.components(2, pair, pair[::-1].copy())
     compiled.rotation_fans(3, pair[:1], pair[1:])
-    compiled.face_measures(np.eye(3), np.array([[0, 1, 2]], dtype=np.int64), np.zeros(3))
+    triangle = np.array([[0, 1, 2]], dtype=np.int64)
+    compiled.face_measures(np.eye(3), triangle, np.zeros(3))
+    compiled.faces_by_first_vertex(np.arange(3, dtype=np.int64), triangle)
 
 
-def group_rows(rows: np.ndarray, singles: np.ndarray | None = None) -> np.ndarray:
-    """Ids of bit-identical 3-wide 8-byte rows, numbered by first appearance (see weld)."""
+def group_rows(
+    rows: np.ndarray, singles: np.ndarray | None = None, as_float: bool = False
+) -> np.ndarray:
+    """Ids of bit-identical 3-wide 8-byte rows, numbered by first appearance (see weld);
+    `as_float`: float64 rows compared as values (-0.0 == 0.0, NaN/inf rows never group)."""
     if rows.shape[0] >= 2**31:
         raise ValueError("group_rows kernel holds row ids in 32 bits")
     bits = np.ascontiguousarray(rows).view(np.uint64).reshape(rows.shape[0], 3)
     never = np.zeros(0, dtype=np.bool_) if singles is None else np.ascontiguousarray(singles)
-    return _compiled().group_rows(bits, never)
+    return _compiled().group_rows(bits, never, as_float)
 
 
-def edge_table(lo: np.ndarray, hi: np.ndarray, n_vertices: int) -> tuple[np.ndarray, ...]:
+def edge_table(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, ...]:
     """(order, starts, edge_count, half_edge_edge, edges, first_half): see topology."""
-    return _compiled().edge_table(
-        np.ascontiguousarray(lo, dtype=np.int64),
-        np.ascontiguousarray(hi, dtype=np.int64),
-        n_vertices,
-    )
+    return _compiled().edge_table(np.ascontiguousarray(faces, dtype=np.int64), n_vertices)
 
 
 def components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
@@ -112,4 +113,11 @@ def face_measures(points: np.ndarray, faces: np.ndarray, centre: np.ndarray) -> 
         np.ascontiguousarray(points, dtype=np.float64),
         np.ascontiguousarray(faces, dtype=np.int64),
         np.ascontiguousarray(centre, dtype=np.float64),
+    )
+
+
+def faces_by_first_vertex(rank: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(face order, faces renumbered by `rank` in that order): see locality.spatial_order."""
+    return _compiled().faces_by_first_vertex(
+        np.ascontiguousarray(rank, dtype=np.int64), np.ascontiguousarray(faces, dtype=np.int64)
     )

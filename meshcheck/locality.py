@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshcheck import kernels
+
 #: below this many faces reordering costs about what it saves (measured: break-even near 1M
 #: shuffled triangles, 3 s saved of 19 s at 4M)
 MIN_FACES = 1_500_000
@@ -71,6 +73,9 @@ def spatial_order(
     vertex_order = _packed_order(code.astype(np.int64))
     rank = np.empty(count, dtype=np.int64)
     rank[vertex_order] = np.arange(count, dtype=np.int64)
+    if kernels.wanted(faces.shape[0]):
+        order, renumbered = kernels.faces_by_first_vertex(rank, faces)
+        return rank, order, renumbered
     renumbered = rank[faces]
     first = np.minimum(np.minimum(renumbered[:, 0], renumbered[:, 1]), renumbered[:, 2])
     order = _packed_order(first)

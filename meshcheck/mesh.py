@@ -34,7 +34,8 @@ class Mesh:
     """Vertices float64 (V,3) and triangle faces int64 (F,3) in the file's own numbering.
 
     `face_source` maps each triangle to the polygon record it came from (fan triangulation),
-    `stored_normals` holds STL facet normals (F,3) when the format carries them.
+    `stored_normals` holds STL facet normals (F,3) when the format carries them (binary STL:
+    float32, as stored).
     """
 
     vertices: np.ndarray

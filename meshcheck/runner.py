@@ -180,11 +180,12 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     clock.lap("weld")
     degenerate = topology.degenerate_mask(faces)
     analysed = np.flatnonzero(~degenerate)
-    tri = faces[analysed]
+    tri = faces if analysed.size == faces.shape[0] else faces[analysed]
     seen = np.zeros(welded.n_welded, dtype=bool)
     seen[faces.reshape(-1)] = True
     used_any = int(seen.sum())  # welded vertices used by any face, degenerate ones included
     file_vertex = _first_file_vertex(welded.remap, welded.n_welded)
+    del faces, seen  # big meshes: 24 bytes per triangle that nothing reads again
     if tri.shape[0] >= locality_min_faces():
         tri, analysed, file_vertex = _reorder(mesh, tri, analysed, file_vertex)
         clock.lap("reorder")

@@ -152,7 +152,7 @@ def _dense_labels(labels: np.ndarray, bound: int) -> tuple[np.ndarray, int]:
 
 
 def _vertices_per_component(
-    corner_vertex: np.ndarray, corner_comp: np.ndarray, n_vertices: int, n_comp: int
+    corner_vertex: np.ndarray, corner_comp: np.ndarray | None, n_vertices: int, n_comp: int
 ) -> np.ndarray:
     """Distinct vertices of each component; a vertex shared by components counts in each."""
     if n_comp <= 1:
@@ -197,11 +197,18 @@ def _sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.take(keys, order), order
 
 
-def _edge_table(lo: np.ndarray, hi: np.ndarray, n_vertices: int) -> tuple[np.ndarray, ...]:
+def _edge_table(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, ...]:
     """The one edge sort: half-edges in stable (lo, hi) order, and per unique edge its first
-    sorted position, multiplicity, first half-edge and (lo, hi); plus each half-edge's edge."""
-    if kernels.wanted(lo.size):
-        return kernels.edge_table(lo, hi, n_vertices)
+    sorted position, multiplicity, first half-edge and (lo, hi); plus each half-edge's edge.
+
+    Half-edge 3f+k runs from corner k to corner k+1 of face f."""
+    if kernels.wanted(faces.size):
+        return kernels.edge_table(faces, n_vertices)
+    src = faces.reshape(-1)
+    dst = faces[:, [1, 2, 0]].reshape(-1)
+    lo = np.minimum(src, dst)
+    hi = np.maximum(src, dst)
+    del dst  # big meshes: every 3F-long temporary costs 24 bytes per triangle
     sorted_keys, order = _sort_keys(lo * max(n_vertices, 1) + hi)
     run_start = np.ones(sorted_keys.size, dtype=bool)
     run_start[1:] = sorted_keys[1:] != sorted_keys[:-1]
@@ -233,12 +240,7 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     faces = np.ascontiguousarray(faces, dtype=np.int64)
     n_faces = faces.shape[0]
     src = faces.reshape(-1)
-    dst = faces[:, [1, 2, 0]].reshape(-1)
-    lo = np.minimum(src, dst)
-    hi = np.maximum(src, dst)
-    del dst  # big meshes: every 3F-long temporary costs 24 bytes per triangle
-    order, starts, edge_count, half_edge_edge, edges, first_half = _edge_table(lo, hi, n_vertices)
-    del lo, hi
+    order, starts, edge_count, half_edge_edge, edges, first_half = _edge_table(faces, n_vertices)
 
     # manifold edges: the two half-edges are neighbours in sorted order
     manifold_edges = np.flatnonzero(edge_count == 2)
@@ -302,23 +304,36 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     on_nm = np.zeros(n_vertices, dtype=bool)
     on_nm[edges[edge_count > 2].reshape(-1)] = True
 
-    comp_of_edge = face_component[first_half // 3]
-    comp_faces = np.bincount(face_component, minlength=n_comp)
-    comp_edges = np.bincount(comp_of_edge, minlength=n_comp)
-    comp_boundary = np.bincount(comp_of_edge[edge_count == 1], minlength=n_comp)
-    comp_nm = np.bincount(comp_of_edge[edge_count > 2], minlength=n_comp)
-    corner_comp = np.repeat(face_component, 3)
-    comp_vertices = _vertices_per_component(src, corner_comp, n_vertices, n_comp)
-    fan_comp = np.zeros(fan_vertex.size, dtype=np.int64)
-    fan_comp[fan_of_corner] = corner_comp
-    multi = vertex_fans[fan_vertex] > 1  # only fans at vertices with several can pinch a component
-    fan_keys = fan_vertex[multi] * n_comp + fan_comp[multi]
-    keys, fans_per_pair = np.unique(fan_keys, return_counts=True)
-    pair_comp = keys % max(n_comp, 1)
-    comp_pinched = np.bincount(pair_comp[fans_per_pair > 1], minlength=n_comp) > 0
-    loop_component = face_component[loop_first_half // 3]
-    comp_loops = np.bincount(loop_component, minlength=n_comp)
-    nonorientable_comp = np.bincount(face_component[face_in_nonorientable], minlength=n_comp)
+    del order, h1, h2, same_way  # big meshes: what follows needs the memory
+    if n_comp == 1:  # the common case, without per-corner component arrays (16 B a corner)
+        one = np.ones(1, dtype=np.int64)
+        comp_faces = one * n_faces
+        comp_edges = one * edge_count.size
+        comp_boundary = one * int((edge_count == 1).sum())
+        comp_nm = one * int((edge_count > 2).sum())
+        comp_vertices = _vertices_per_component(src, None, n_vertices, 1)
+        comp_pinched = np.array([bool((vertex_fans > 1).any())])
+        loop_component = np.zeros(loop_sizes.size, dtype=np.int64)
+        comp_loops = one * loop_sizes.size
+        nonorientable_comp = one * int(face_in_nonorientable.sum())
+    else:
+        comp_of_edge = face_component[first_half // 3]
+        comp_faces = np.bincount(face_component, minlength=n_comp)
+        comp_edges = np.bincount(comp_of_edge, minlength=n_comp)
+        comp_boundary = np.bincount(comp_of_edge[edge_count == 1], minlength=n_comp)
+        comp_nm = np.bincount(comp_of_edge[edge_count > 2], minlength=n_comp)
+        corner_comp = np.repeat(face_component, 3)
+        comp_vertices = _vertices_per_component(src, corner_comp, n_vertices, n_comp)
+        fan_comp = np.zeros(fan_vertex.size, dtype=np.int64)
+        fan_comp[fan_of_corner] = corner_comp
+        multi = vertex_fans[fan_vertex] > 1  # only fans at vertices with several can pinch
+        fan_keys = fan_vertex[multi] * n_comp + fan_comp[multi]
+        keys, fans_per_pair = np.unique(fan_keys, return_counts=True)
+        pair_comp = keys % max(n_comp, 1)
+        comp_pinched = np.bincount(pair_comp[fans_per_pair > 1], minlength=n_comp) > 0
+        loop_component = face_component[loop_first_half // 3]
+        comp_loops = np.bincount(loop_component, minlength=n_comp)
+        nonorientable_comp = np.bincount(face_component[face_in_nonorientable], minlength=n_comp)
 
     return Topology(
         n_vertices=n_vertices,

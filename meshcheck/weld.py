@@ -42,6 +42,9 @@ def weld(vertices: np.ndarray, mode: str = "exact", tolerance: float = 0.0) -> W
 
 def exact_groups(vertices: np.ndarray) -> np.ndarray:
     """Group ids for equal coordinates (-0.0 == 0.0; NaN/inf rows never group), by first use."""
+    count = vertices.shape[0]
+    if 0 < count < 2**31 and vertices.dtype == np.float64 and kernels.wanted(count):
+        return kernels.group_rows(vertices, as_float=True)  # no cleaned copy of the vertices
     if np.isfinite(vertices).all():
         return row_groups(vertices + 0.0)
     return row_groups(vertices + 0.0, singles=~np.isfinite(vertices).all(axis=1))

@@ -104,3 +104,13 @@ def test_every_fixture_report_is_identical(monkeypatch) -> None:
     for path in meshes:
         plain, compiled = _both(monkeypatch, lambda p=path: check_file(str(p)).to_dict())
         assert plain == compiled, path.name
+
+
+def test_spatial_order_is_identical(monkeypatch) -> None:
+    from meshcheck.locality import spatial_order
+
+    verts, faces = torus(30, 20)
+    faces = faces[np.random.default_rng(5).permutation(len(faces))]
+    plain, compiled = _both(monkeypatch, lambda: spatial_order(verts, faces))
+    for x, y in zip(plain, compiled, strict=True):
+        np.testing.assert_array_equal(x, y)

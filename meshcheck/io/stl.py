@@ -86,7 +86,7 @@ def _read_binary(data: bytes, declared: int, count: int, trailing: int) -> Mesh:
     records = np.frombuffer(data, dtype=_RECORD, count=count, offset=84)
     with np.errstate(invalid="ignore"):  # a signalling NaN stays a NaN (MC004), no warning
         vertices = quiet_nans(records["corners"].reshape(-1, 3).astype(np.float64))
-        normals = quiet_nans(records["normal"].astype(np.float64))
+        normals = quiet_nans(records["normal"].astype(np.float32))  # as stored: 12 B/face
     faces = np.arange(3 * count, dtype=np.int64).reshape(count, 3)
     notes: list[str] = []
     if declared != count and trailing == 0:
