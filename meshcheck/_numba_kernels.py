@@ -262,12 +262,13 @@ def rotation_fans(n, h1, h2):
 @nb.njit(**_JIT)
 def face_measures(points, faces, centre):
     """= geometry.measure's face arrays, the same operations in the same order per face:
-    (twice_area, edge lengths, corner angles, normal e0 × −e2, volume terms, all finite).
-    Bit-identical but for the angles: numpy's vectorised atan2 and libm's differ by ≤ 1 ulp."""
+    (twice_area, edge lengths, angle sum per vertex, normal e0 × −e2, volume terms, all
+    finite); the angle sums add corners in the order bincount does. Bit-identical but for
+    the angles: numpy's vectorised atan2 and libm's differ by ≤ 1 ulp."""
     n = faces.shape[0]
     twice_area = np.empty(n)
     lengths = np.empty((n, 3))
-    angles = np.empty((n, 3))
+    angle_sum = np.zeros(points.shape[0])
     normal = np.empty((n, 3))
     volume = np.empty(n)
     finite = True
@@ -294,15 +295,15 @@ def face_measures(points, faces, centre):
         vol = (ax * nx + ay * ny + az * nz) / 6.0
         twice_area[f] = area2
         lengths[f, 0], lengths[f, 1], lengths[f, 2] = l0, l1, l2
-        angles[f, 0] = np.arctan2(area2, d0)
-        angles[f, 1] = np.arctan2(area2, d1)
-        angles[f, 2] = np.arctan2(area2, d2)
+        angle_sum[a] += np.arctan2(area2, d0)
+        angle_sum[b] += np.arctan2(area2, d1)
+        angle_sum[c] += np.arctan2(area2, d2)
         normal[f, 0], normal[f, 1], normal[f, 2] = nx, ny, nz
         volume[f] = vol
         ok = np.isfinite(area2) and np.isfinite(vol)
         if not (ok and np.isfinite(l0) and np.isfinite(l1) and np.isfinite(l2)):
             finite = False
-    return twice_area, lengths, angles, normal, volume, finite
+    return twice_area, lengths, angle_sum, normal, volume, finite
 
 
 @nb.njit(**_JIT)

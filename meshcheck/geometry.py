@@ -1,4 +1,4 @@
-"""Per-face geometry in float64: areas, edge lengths, corner angles, signed volume, bounding box.
+"""Per-face geometry in float64: areas, edge lengths, angle sums, signed volume, bounding box.
 
 Coordinates are shifted to the bounding-box centre first, so volume and area keep their
 precision far from the origin and squares of large coordinates overflow later. The arithmetic
@@ -26,7 +26,7 @@ class Geometry:
     diagonal: float
     face_area: np.ndarray  # (F,)
     edge_length: np.ndarray  # (F,3): length of edge k (corner k to k+1)
-    corner_angle: np.ndarray  # (F,3): interior angle at corner k, radians
+    vertex_angle_sum: np.ndarray  # (V,): interior angles of the faces at each vertex, radians
     cross: np.ndarray  # (F,3) un-normalised face normals (right-hand rule), |cross| = 2·area
     signed_volume_terms: np.ndarray  # (F,) det(v0,v1,v2)/6 about the bbox centre
     finite: bool  # coordinates finite and measures representable (no overflow or underflow)
@@ -46,7 +46,7 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
         extent = float((bbox_max - bbox_min).max()) if finite and points.size else 0.0
         tiny_extent = extent != 0.0 and extent < 2.0**-500  # squared edges would underflow
         if kernels.wanted(faces.shape[0]):
-            twice_area, lengths, angles, cross, volume_terms, all_finite = kernels.face_measures(
+            twice_area, lengths, angle_sum, cross, volume_terms, all_finite = kernels.face_measures(
                 vertices, faces, centre
             )
             return Geometry(
@@ -55,7 +55,7 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
                 diagonal=diagonal,
                 face_area=0.5 * twice_area,
                 edge_length=lengths,
-                corner_angle=angles,
+                vertex_angle_sum=angle_sum,
                 cross=cross,
                 signed_volume_terms=volume_terms,
                 finite=finite and all_finite and not tiny_extent,
@@ -72,7 +72,9 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
         twice_area = np.sqrt(normal[0] ** 2 + normal[1] ** 2 + normal[2] ** 2)
         lengths = np.stack([_norm(e0), _norm(e1), _norm(e2)], axis=1)
         dots = (-_dot(e0, e2), -_dot(e1, e0), -_dot(e2, e1))
-        angles = np.stack([np.arctan2(twice_area, d) for d in dots], axis=1)
+        angles = np.stack([np.arctan2(twice_area, d) for d in dots], axis=1).reshape(-1)
+        angle_sum = np.bincount(faces.reshape(-1), weights=angles, minlength=vertices.shape[0])
+        del angles  # big meshes: 24 bytes per face
         volume_terms = _dot(p0, normal) / 6.0
         measurable = (
             finite
@@ -86,7 +88,7 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
         diagonal=diagonal,
         face_area=0.5 * twice_area,
         edge_length=lengths,
-        corner_angle=angles,
+        vertex_angle_sum=angle_sum,
         cross=np.stack(normal, axis=1),
         signed_volume_terms=volume_terms,
         finite=measurable,

@@ -108,7 +108,7 @@ def rotation_fans(n: int, h1: np.ndarray, h2: np.ndarray) -> tuple[np.ndarray, i
 
 
 def face_measures(points: np.ndarray, faces: np.ndarray, centre: np.ndarray) -> tuple:
-    """(twice_area, lengths, angles, normal, volume_terms, all_finite): see geometry."""
+    """(twice_area, lengths, vertex_angle_sum, normal, volume_terms, all_finite): see geometry."""
     return _compiled().face_measures(
         np.ascontiguousarray(points, dtype=np.float64),
         np.ascontiguousarray(faces, dtype=np.int64),

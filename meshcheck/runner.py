@@ -158,6 +158,8 @@ def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
 
 
 def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> FileReport:
+    from dataclasses import replace
+
     import numpy as np
 
     from meshcheck import geometry, stats, topology
@@ -186,6 +188,7 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     used_any = int(seen.sum())  # welded vertices used by any face, degenerate ones included
     file_vertex = _first_file_vertex(welded.remap, welded.n_welded)
     del faces, seen  # big meshes: 24 bytes per triangle that nothing reads again
+    welded = replace(welded, remap=None)  # applied; 8 bytes per file vertex freed
     if tri.shape[0] >= locality_min_faces():
         tri, analysed, file_vertex = _reorder(mesh, tri, analysed, file_vertex)
         clock.lap("reorder")

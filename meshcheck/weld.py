@@ -20,7 +20,7 @@ class Weld:
 
     mode: str  # "exact", "tolerance" or "none"
     tolerance: float
-    remap: np.ndarray  # (V_file,) int64 -> welded id
+    remap: np.ndarray | None  # (V_file,) int64 -> welded id; None once the runner applied it
     n_welded: int  # welded vertex count
     merged: int  # file vertices merged into another (V_file - n_welded)
 

@@ -85,8 +85,8 @@ def test_face_measures_are_identical(monkeypatch) -> None:
     plain, compiled = _both(monkeypatch, lambda: geometry.measure(verts, faces, used))
     for field in dataclasses.fields(geometry.Geometry):
         x, y = getattr(plain, field.name), getattr(compiled, field.name)
-        if field.name == "corner_angle":  # numpy's SIMD atan2 and libm's may differ by 1 ulp
-            np.testing.assert_allclose(x, y, rtol=2.5e-16, atol=0)
+        if field.name == "vertex_angle_sum":  # numpy's SIMD atan2 and libm's: 1 ulp apart
+            np.testing.assert_allclose(x, y, rtol=1e-14, atol=0)
         elif isinstance(x, np.ndarray):
             np.testing.assert_array_equal(x, y, err_msg=field.name)
         else:

@@ -48,8 +48,10 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
         return
     precision = ctx.mesh.source.float_precision
     tiny = float(np.finfo(np.float32 if precision == "float32" else np.float64).tiny)
-    if ctx.weld.mode == "exact" and not _any_extreme(vertices[ctx.file_vertex], tiny):
-        return  # every file vertex has the coordinates of one welded vertex: check those
+    if ctx.weld.mode == "exact":  # each file vertex has the coordinates of a welded vertex
+        chunks = np.array_split(ctx.file_vertex, max(1, ctx.file_vertex.size // 2**20))
+        if not any(_any_extreme(vertices[ids], tiny) for ids in chunks):
+            return
     magnitude = np.abs(vertices)
     finite_mask = np.isfinite(magnitude)
     finite = magnitude.reshape(-1) if finite_mask.all() else magnitude[finite_mask]

@@ -42,9 +42,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     if topo.n_faces == 0 or not geom.finite:
         return
     n = topo.n_vertices
-    angle_sum = np.bincount(
-        topo.faces.reshape(-1), weights=geom.corner_angle.reshape(-1), minlength=n
-    )
+    angle_sum = geom.vertex_angle_sum
     used = np.zeros(n, dtype=bool)
     used[topo.faces.reshape(-1)] = True
     on_boundary = np.zeros(n, dtype=bool)
