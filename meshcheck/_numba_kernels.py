@@ -194,72 +194,6 @@ def components(n, a, b):
 
 
 @nb.njit(**_JIT)
-def _successor(partner, c):
-    """The next corner around c's vertex: the corner that ends c's partner half-edge."""
-    p = partner[c]
-    if p < 0:
-        return c  # c's outgoing edge is a boundary or non-manifold: an open fan ends here
-    return p - 2 if p % 3 == 2 else p + 1
-
-
-@nb.njit(**_JIT)
-def rotation_fans(n, h1, h2):
-    """= topology._rotation_fans + _dense_labels: fan ids of corners, by walking each cycle
-    or path of the rotation successor (cycles labelled by their smallest corner, paths by
-    their end corner, then numbered densely in the order of those labels).
-
-    The successor is injective away from path ends, so a walk from an unlabelled corner
-    returns to it (a cycle), stops at a path end, or meets a labelled corner: two walks per
-    start (find the label, then write it) and no stack.
-    """
-    partner = np.full(n, -1, dtype=np.int64)
-    for i in range(h1.size):
-        partner[h1[i]] = h2[i]
-        partner[h2[i]] = h1[i]
-    label = np.full(n, -1, dtype=np.int64)
-    for c in range(n):
-        if label[c] >= 0:
-            continue
-        v = c
-        smallest = c
-        found = -1
-        for _ in range(n):
-            if label[v] >= 0:
-                found = label[v]
-                break
-            s = _successor(partner, v)
-            if s == v:
-                found = v
-                break
-            if s == c:
-                found = smallest
-                break
-            v = s
-            smallest = min(smallest, v)
-        if found < 0:
-            raise ValueError("rotation successor is not a partial permutation")
-        v = c
-        while label[v] < 0:
-            label[v] = found
-            s = _successor(partner, v)
-            if s == v:
-                break
-            v = s
-    present = partner  # no longer needed: reuse it for the dense renumbering
-    present[:] = 0
-    for c in range(n):
-        present[label[c]] = 1
-    count = 0
-    for c in range(n):
-        if present[c]:
-            present[c] = count
-            count += 1
-    for c in range(n):
-        label[c] = present[label[c]]
-    return label, count
-
-
-@nb.njit(**_JIT)
 def face_measures(points, faces, centre):
     """= geometry.measure's face arrays, the same operations in the same order per face:
     (twice_area, edge lengths, angle sum per vertex, normal e0 × −e2, volume terms, all
@@ -329,3 +263,99 @@ def faces_by_first_vertex(rank, faces):
         out[pos, 1] = rank[faces[f, 1]]
         out[pos, 2] = rank[faces[f, 2]]
     return order, out
+
+
+@nb.njit(**_JIT)
+def _root_local(parent, t):
+    while parent[t] != t:
+        parent[t] = parent[parent[t]]
+        t = parent[t]
+    return t
+
+
+@nb.njit(**_JIT)
+def corner_fans(faces, n_vertices):
+    """Fan id of every corner: the corners at one vertex joined across its manifold edges.
+
+    Corner 3f+k sits at vertex faces[f,k], between its neighbours faces[f,k+1] and
+    faces[f,k+2]. Among the corners at a vertex v, every face on edge {v, w} has a corner
+    naming w as one of those two neighbours, so edge {v, w} is manifold exactly when two
+    corners at v name w, and then those two corners are in one fan — whatever the faces'
+    winding. Corners are bucketed by vertex (a counting sort) and each bucket is solved on
+    its own, in cache: no walk across the mesh, no global graph. Fans are numbered by
+    vertex, then by their first corner (fan numbers are internal: only counts and
+    memberships leave the topology). Returns (fan of each corner, fan count, vertex of
+    each fan).
+    """
+    n = faces.shape[0] * 3
+    start = np.zeros(n_vertices + 1, dtype=np.int64)
+    for f in range(faces.shape[0]):
+        for k in range(3):
+            start[faces[f, k] + 1] += 1
+    largest = 0
+    for v in range(n_vertices):
+        largest = max(largest, start[v + 1])
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    corners = np.empty(n, dtype=np.int32)  # callers keep n below 2**31
+    for c in range(n):
+        v = faces[c // 3, c % 3]
+        corners[fill[v]] = c
+        fill[v] += 1
+    keys = np.empty(2 * largest, dtype=np.int64)
+    slots = np.empty(2 * largest, dtype=np.int64)
+    parent = np.empty(largest, dtype=np.int64)
+    fan_of_corner = np.empty(n, dtype=np.int64)
+    fan_vertex = np.empty(n, dtype=np.int64)
+    n_fans = 0
+    for v in range(n_vertices):
+        s, e = start[v], start[v + 1]
+        d = e - s
+        for t in range(d):
+            c = corners[s + t]
+            f, k = c // 3, c % 3
+            keys[2 * t] = faces[f, (k + 1) % 3]
+            keys[2 * t + 1] = faces[f, (k + 2) % 3]
+            slots[2 * t] = t
+            slots[2 * t + 1] = t
+            parent[t] = t
+        m = 2 * d
+        if m > 64:
+            perm = np.argsort(keys[:m], kind="mergesort")
+            sorted_keys = keys[:m][perm]
+            sorted_slots = slots[:m][perm]
+            keys[:m] = sorted_keys
+            slots[:m] = sorted_slots
+        else:
+            for j in range(1, m):
+                key, slot = keys[j], slots[j]
+                i = j - 1
+                while i >= 0 and keys[i] > key:
+                    keys[i + 1] = keys[i]
+                    slots[i + 1] = slots[i]
+                    i -= 1
+                keys[i + 1] = key
+                slots[i + 1] = slot
+        j = 0
+        while j < m:
+            run = j + 1
+            while run < m and keys[run] == keys[j]:
+                run += 1
+            if run - j == 2:  # a manifold edge: its two corners at v share a fan
+                a = _root_local(parent, slots[j])
+                b = _root_local(parent, slots[j + 1])
+                if a < b:
+                    parent[b] = a
+                elif b < a:
+                    parent[a] = b
+            j = run
+        for t in range(d):
+            r = _root_local(parent, t)
+            if r == t:
+                fan_vertex[n_fans] = v
+                slots[t] = n_fans
+                n_fans += 1
+            else:
+                slots[t] = slots[r]
+            fan_of_corner[corners[s + t]] = slots[t]
+    return fan_of_corner, n_fans, fan_vertex[:n_fans].copy()

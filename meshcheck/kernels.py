@@ -1,29 +1,34 @@
 """Compiled kernels for big meshes: the same answers as the numpy code, in single passes.
 
-numpy has no hash table and no union-find, so on millions of triangles the whole-array code
-pays for sorts and for many passes of random gathers. These numba kernels do the three jobs
-that dominate — grouping equal rows (the weld, repeated faces), sorting half-edge keys, and
-connected components — in one or two passes each. They are used only from `MIN_FACES` faces
-on (below that, importing numba costs more than it saves) and only when numba imports; the
-results are identical to the numpy path (corner angles to 1 ulp), which tests/test_kernels.py
-checks kernel by kernel, and geometry.measure as a whole.
+numpy has no hash table, no counting sort and no union-find, so on millions of triangles the
+whole-array code pays for sorts and for many passes of random gathers. These numba kernels do
+the jobs that dominate — grouping equal rows (the weld), the half-edge table, connected
+components, corner fans, face measures and the locality renumbering — in one or two passes
+each. A process loads them for arrays of `MIN_ELEMENTS` rows or more (importing numba and
+loading the cached machine code costs ~0.5 s, more than small meshes take in all) and only
+when numba imports; `preload` starts that in a thread while a big file is being read. The
+results equal the numpy path's (angle sums to 1 ulp): tests/test_kernels.py compares them.
 """
 
 from __future__ import annotations
 
 import os
-from functools import cache
+import threading
 from types import ModuleType
 
 import numpy as np
 
 #: array length from which a process loads the kernels (importing numba and its first
-#: dispatch cost ~0.4 s, about what the numpy path spends on this many elements)
+#: dispatch cost ~0.5 s, about what the numpy path spends on this many elements)
 MIN_ELEMENTS = 600_000
 #: once loaded, kernels are faster than the numpy path from about this many elements
 MIN_ELEMENTS_LOADED = 20_000
+#: files from this many bytes start loading the kernels before they are read
+PRELOAD_BYTES = 8_000_000
 
-_loaded = False
+_lock = threading.Lock()
+_module: ModuleType | None = None
+_tried = False
 
 
 def wanted(elements: int) -> bool:
@@ -37,20 +42,39 @@ def wanted(elements: int) -> bool:
         return False
     if setting == "numba":
         return available()
-    if elements >= MIN_ELEMENTS or (_loaded and elements >= MIN_ELEMENTS_LOADED):
+    if elements >= MIN_ELEMENTS or (_module is not None and elements >= MIN_ELEMENTS_LOADED):
         return available()
     return False
 
 
-@cache
+def preload(file_bytes: int) -> None:
+    """Load the kernels in a background thread if a file this big will likely want them.
+
+    Reading and parsing run in numpy (which releases the GIL) while numba imports; the
+    first `wanted` call then waits for the load to finish, so the path taken never depends
+    on timing.
+    """
+    if _tried or file_bytes < PRELOAD_BYTES or os.environ.get("MESHCHECK_KERNELS") == "numpy":
+        return
+    threading.Thread(target=available, name="meshcheck-kernels", daemon=True).start()
+
+
 def available() -> bool:
-    global _loaded
-    _loaded = _compiled() is not None
-    return _loaded
+    """Whether the compiled kernels are usable in this process (loads them once)."""
+    global _module, _tried
+    with _lock:
+        if not _tried:
+            _module = _load()
+            _tried = True
+    return _module is not None
 
 
-@cache
-def _compiled() -> ModuleType | None:
+def _compiled() -> ModuleType:
+    assert _module is not None, "kernels used before available() returned True"
+    return _module
+
+
+def _load() -> ModuleType | None:
     """The compiled module, or None when numba is missing or cannot compile here."""
     try:
         from meshcheck import _numba_kernels as compiled
@@ -68,7 +92,7 @@ def _warm_up(compiled: ModuleType) -> None:
     compiled.group_rows(np.zeros((2, 3), dtype=np.uint64), np.zeros(0, dtype=np.bool_), True)
     compiled.edge_table(np.array([[0, 1, 2]], dtype=np.int64), 3)
     compiled.components(2, pair, pair[::-1].copy())
-    compiled.rotation_fans(3, pair[:1], pair[1:])
+    compiled.corner_fans(np.array([[0, 1, 2]], dtype=np.int64), 3)
     triangle = np.array([[0, 1, 2]], dtype=np.int64)
     compiled.face_measures(np.eye(3), triangle, np.zeros(3))
     compiled.faces_by_first_vertex(np.arange(3, dtype=np.int64), triangle)
@@ -99,12 +123,12 @@ def components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
     return int(count), labels
 
 
-def rotation_fans(n: int, h1: np.ndarray, h2: np.ndarray) -> tuple[np.ndarray, int]:
-    """Dense fan labels of the n corners of a consistently wound mesh (see topology)."""
-    labels, count = _compiled().rotation_fans(
-        n, np.ascontiguousarray(h1, dtype=np.int64), np.ascontiguousarray(h2, dtype=np.int64)
+def corner_fans(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, int, np.ndarray]:
+    """(fan of each corner, fan count, vertex of each fan): see _numba_kernels.corner_fans."""
+    labels, count, fan_vertex = _compiled().corner_fans(
+        np.ascontiguousarray(faces, dtype=np.int64), n_vertices
     )
-    return labels, int(count)
+    return labels, int(count), fan_vertex
 
 
 def face_measures(points: np.ndarray, faces: np.ndarray, centre: np.ndarray) -> tuple:

@@ -162,12 +162,13 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
 
     import numpy as np
 
-    from meshcheck import geometry, stats, topology
+    from meshcheck import geometry, kernels, stats, topology
     from meshcheck.checks.base import Context
     from meshcheck.io import load, load_bytes
     from meshcheck.weld import weld
 
     clock = _Clock(options.timings)
+    kernels.preload(len(data) if data is not None else _file_size(path))
     if data is None:
         mesh = load(path, options.max_file_size, options.max_faces)
     else:
@@ -272,6 +273,15 @@ def _reorder(mesh: Any, tri: Any, analysed: Any, file_vertex: Any):
     old_of_new = np.empty(rank.size, dtype=np.int64)
     old_of_new[rank] = np.arange(rank.size, dtype=np.int64)
     return tri, analysed[face_order], file_vertex[old_of_new]
+
+
+def _file_size(path: str) -> int:
+    import os
+
+    try:
+        return os.stat(path).st_size
+    except OSError:
+        return 0  # the reader reports why the file cannot be read
 
 
 def _first_file_vertex(remap: Any, n_welded: int) -> Any:

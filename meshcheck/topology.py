@@ -414,9 +414,9 @@ def _fans_and_loops(
     def next_corner(h: np.ndarray) -> np.ndarray:
         return h + np.where(h % 3 == 2, -2, 1)
 
-    fan_label, n_fans = None, None
-    if src.size and not same_way.any() and kernels.wanted(src.size):
-        fan_label, n_fans = kernels.rotation_fans(src.size, h1, h2)
+    fan_label, n_fans, fan_vertex = None, None, None
+    if src.size and src.size < 2**31 and kernels.wanted(src.size):
+        fan_label, n_fans, fan_vertex = kernels.corner_fans(src.reshape(-1, 3), n_vertices)
     elif src.size and not same_way.any():
         largest = int(np.bincount(src).max())  # corners at one vertex bound any fan's length
         fan_label = _rotation_fans(src.size, h1, h2, next_corner, largest)
@@ -428,8 +428,9 @@ def _fans_and_loops(
         n_fans, fan_label = _components(src.size, a, b)
     elif n_fans is None:
         fan_label, n_fans = _dense_labels(fan_label, src.size)
-    fan_vertex = np.zeros(n_fans, dtype=np.int64)
-    fan_vertex[fan_label] = src
+    if fan_vertex is None:
+        fan_vertex = np.zeros(n_fans, dtype=np.int64)
+        fan_vertex[fan_label] = src
     fan_of_corner = fan_label
     vertex_fans = (
         np.bincount(fan_vertex, minlength=n_vertices)
