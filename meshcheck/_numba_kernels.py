@@ -158,7 +158,41 @@ def edge_table(faces, n_vertices):
         stop = starts[edge + 1] if edge + 1 < n_edges else n
         edge_count[edge] = stop - starts[edge]
         first_half[edge] = order[starts[edge]]
-    return order, starts, edge_count, half_edge_edge, edges, first_half
+    # manifold edges: their two half-edges, whether both run the same way (inconsistent
+    # winding) and whether the faces share their third vertex too (a pillow: twin faces)
+    n_manifold = 0
+    for edge in range(n_edges):
+        if edge_count[edge] == 2:
+            n_manifold += 1
+    manifold_edges = np.empty(n_manifold, dtype=np.int64)
+    h1 = np.empty(n_manifold, dtype=np.int64)
+    h2 = np.empty(n_manifold, dtype=np.int64)
+    same_way = np.empty(n_manifold, dtype=np.bool_)
+    pillow = np.empty(n_manifold, dtype=np.bool_)
+    i = 0
+    for edge in range(n_edges):
+        if edge_count[edge] == 2:
+            a, b = order[starts[edge]], order[starts[edge] + 1]
+            fa, ka, fb, kb = a // 3, a % 3, b // 3, b % 3
+            manifold_edges[i] = edge
+            h1[i] = a
+            h2[i] = b
+            same_way[i] = faces[fa, ka] == faces[fb, kb]
+            pillow[i] = faces[fa, (ka + 2) % 3] == faces[fb, (kb + 2) % 3]
+            i += 1
+    return (
+        order,
+        starts,
+        edge_count,
+        half_edge_edge,
+        edges,
+        first_half,
+        manifold_edges,
+        h1,
+        h2,
+        same_way,
+        pillow,
+    )
 
 
 @nb.njit(**_JIT)
@@ -284,8 +318,8 @@ def corner_fans(faces, n_vertices):
     winding. Corners are bucketed by vertex (a counting sort) and each bucket is solved on
     its own, in cache: no walk across the mesh, no global graph. Fans are numbered by
     vertex, then by their first corner (fan numbers are internal: only counts and
-    memberships leave the topology). Returns (fan of each corner, fan count, vertex of
-    each fan).
+    memberships leave the topology). Returns (fan of each corner (int32), fan count,
+    vertex of each fan).
     """
     n = faces.shape[0] * 3
     start = np.zeros(n_vertices + 1, dtype=np.int64)
@@ -298,24 +332,29 @@ def corner_fans(faces, n_vertices):
         start[v + 1] += start[v]
     fill = start[:-1].copy()
     corners = np.empty(n, dtype=np.int32)  # callers keep n below 2**31
-    for c in range(n):
-        v = faces[c // 3, c % 3]
-        corners[fill[v]] = c
-        fill[v] += 1
+    after = np.empty(n, dtype=np.int32)  # the corner's two neighbours, in bucket order
+    before = np.empty(n, dtype=np.int32)
+    for f in range(faces.shape[0]):
+        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+        for k in range(3):
+            v = a if k == 0 else (b if k == 1 else c)
+            pos = fill[v]
+            fill[v] += 1
+            corners[pos] = 3 * f + k
+            after[pos] = b if k == 0 else (c if k == 1 else a)
+            before[pos] = c if k == 0 else (a if k == 1 else b)
     keys = np.empty(2 * largest, dtype=np.int64)
     slots = np.empty(2 * largest, dtype=np.int64)
     parent = np.empty(largest, dtype=np.int64)
-    fan_of_corner = np.empty(n, dtype=np.int64)
-    fan_vertex = np.empty(n, dtype=np.int64)
+    fan_of_corner = np.empty(n, dtype=np.int32)
+    fan_vertex = np.empty(n, dtype=np.int32)
     n_fans = 0
     for v in range(n_vertices):
         s, e = start[v], start[v + 1]
         d = e - s
         for t in range(d):
-            c = corners[s + t]
-            f, k = c // 3, c % 3
-            keys[2 * t] = faces[f, (k + 1) % 3]
-            keys[2 * t + 1] = faces[f, (k + 2) % 3]
+            keys[2 * t] = after[s + t]
+            keys[2 * t + 1] = before[s + t]
             slots[2 * t] = t
             slots[2 * t + 1] = t
             parent[t] = t
@@ -358,4 +397,4 @@ def corner_fans(faces, n_vertices):
             else:
                 slots[t] = slots[r]
             fan_of_corner[corners[s + t]] = slots[t]
-    return fan_of_corner, n_fans, fan_vertex[:n_fans].copy()
+    return fan_of_corner, n_fans, fan_vertex[:n_fans].astype(np.int64)

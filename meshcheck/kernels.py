@@ -76,10 +76,14 @@ def _compiled() -> ModuleType:
 
 def _load() -> ModuleType | None:
     """The compiled module, or None when numba is missing or cannot compile here."""
-    try:
-        from meshcheck import _numba_kernels as compiled
+    import warnings
 
-        _warm_up(compiled)
+    try:
+        with warnings.catch_warnings():  # e.g. no writable cache folder: compile every time
+            warnings.simplefilter("ignore")
+            from meshcheck import _numba_kernels as compiled
+
+            _warm_up(compiled)
     except Exception:  # no numba, no LLVM here, or no memory to compile: numpy still works
         return None
     return compiled
@@ -111,7 +115,7 @@ def group_rows(
 
 
 def edge_table(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, ...]:
-    """(order, starts, edge_count, half_edge_edge, edges, first_half): see topology."""
+    """The fields of topology.EdgeTable, in order."""
     return _compiled().edge_table(np.ascontiguousarray(faces, dtype=np.int64), n_vertices)
 
 

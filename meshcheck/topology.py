@@ -11,6 +11,7 @@ vertices and boundary loops. Checks only read the result; nothing here decides w
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -197,13 +198,26 @@ def _sort_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.take(keys, order), order
 
 
-def _edge_table(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, ...]:
-    """The one edge sort: half-edges in stable (lo, hi) order, and per unique edge its first
-    sorted position, multiplicity, first half-edge and (lo, hi); plus each half-edge's edge.
+class EdgeTable(NamedTuple):
+    """The one edge sort. Half-edge 3f+k runs from corner k to corner k+1 of face f."""
 
-    Half-edge 3f+k runs from corner k to corner k+1 of face f."""
+    order: np.ndarray  # (3F,) half-edges in stable (lo, hi) order
+    starts: np.ndarray  # (E,) first sorted position of each unique edge
+    edge_count: np.ndarray  # (E,) multiplicity
+    half_edge_edge: np.ndarray  # (3F,) edge of each half-edge
+    edges: np.ndarray  # (E,2) (lo, hi)
+    first_half: np.ndarray  # (E,) first half-edge of each edge
+    manifold_edges: np.ndarray  # (M,) edges used twice
+    h1: np.ndarray  # (M,) their two half-edges
+    h2: np.ndarray
+    same_way: np.ndarray  # (M,) both run the same way: inconsistent winding
+    pillow: np.ndarray  # (M,) the two faces also share their third vertex
+
+
+def _edge_table(faces: np.ndarray, n_vertices: int) -> EdgeTable:
+    """Sort the half-edges of `faces` once (compiled kernel for big meshes, else numpy)."""
     if kernels.wanted(faces.size):
-        return kernels.edge_table(faces, n_vertices)
+        return EdgeTable(*kernels.edge_table(faces, n_vertices))
     src = faces.reshape(-1)
     dst = faces[:, [1, 2, 0]].reshape(-1)
     lo = np.minimum(src, dst)
@@ -219,7 +233,24 @@ def _edge_table(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, ...]:
     half_edge_edge[order] = np.cumsum(run_start) - 1
     first_half = order[starts]
     edges = np.stack([lo[first_half], hi[first_half]], axis=1)
-    return order, starts, edge_count, half_edge_edge, edges, first_half
+    del lo, hi
+    manifold_edges = np.flatnonzero(edge_count == 2)
+    h1, h2 = order[starts[manifold_edges]], order[starts[manifold_edges] + 1]
+    same_way = src[h1] == src[h2]
+    pillow = src[_opposite(h1)] == src[_opposite(h2)]
+    return EdgeTable(
+        order,
+        starts,
+        edge_count,
+        half_edge_edge,
+        edges,
+        first_half,
+        manifold_edges,
+        h1,
+        h2,
+        same_way,
+        pillow,
+    )
 
 
 def _opposite(h: np.ndarray) -> np.ndarray:
@@ -240,25 +271,20 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     faces = np.ascontiguousarray(faces, dtype=np.int64)
     n_faces = faces.shape[0]
     src = faces.reshape(-1)
-    order, starts, edge_count, half_edge_edge, edges, first_half = _edge_table(faces, n_vertices)
-
-    # manifold edges: the two half-edges are neighbours in sorted order
-    manifold_edges = np.flatnonzero(edge_count == 2)
-    manifold = starts[manifold_edges]
-    h1, h2 = order[manifold], order[manifold + 1]
-    same_way = src[h1] == src[h2]
-    inconsistent_edges = manifold_edges[same_way]
-    del manifold_edges, manifold
+    table = _edge_table(faces, n_vertices)
+    order, starts, edge_count, half_edge_edge = table[:4]
+    edges, first_half, h1, h2, same_way = table[4], table[5], table.h1, table.h2, table.same_way
+    inconsistent_edges = table.manifold_edges[same_way]
 
     # two faces on one vertex set share all three edges: across a manifold edge they have
     # the same opposite vertex (a pillow); otherwise their edges are non-manifold
-    pillow = src[_opposite(h1)] == src[_opposite(h2)]
+    pillow = table.pillow
     heavy = edge_count > 2
     heavy_pos = _later_in_runs(starts[heavy], edge_count[heavy]) if heavy.any() else starts[:0]
     twin_candidates = np.unique(
         np.concatenate([h1[pillow], h2[pillow], order[starts[heavy]], order[heavy_pos]]) // 3
     )
-    del pillow
+    del pillow, table
 
     # orientation double cover: node f = face kept, node f+F = face flipped
     f1, f2 = h1 // 3, h2 // 3
@@ -415,7 +441,7 @@ def _fans_and_loops(
         return h + np.where(h % 3 == 2, -2, 1)
 
     fan_label, n_fans, fan_vertex = None, None, None
-    if src.size and src.size < 2**31 and kernels.wanted(src.size):
+    if 0 < src.size < 2**31 and n_vertices < 2**31 and kernels.wanted(src.size):
         fan_label, n_fans, fan_vertex = kernels.corner_fans(src.reshape(-1, 3), n_vertices)
     elif src.size and not same_way.any():
         largest = int(np.bincount(src).max())  # corners at one vertex bound any fan's length
