@@ -47,6 +47,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--formats", default="stl,ply", help="file formats of the torus cases")
     p.add_argument("-n", "--repeat", type=int, default=3, help="runs per tool and case (best of N)")
     p.add_argument(
+        "--repeat-large",
+        type=int,
+        default=None,
+        help="runs per tool for cases from --large-from triangles (default: --repeat)",
+    )
+    p.add_argument(
+        "--large-from", default="10M", help="triangle count where --repeat-large applies"
+    )
+    p.add_argument(
         "--tools",
         default=None,
         help="comma list from floor,meshcheck,admesh,trimesh,pymeshlab,open3d (default: all)",
@@ -94,7 +103,18 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args.cache = args.cache.resolve()  # children run from the repo root
     if args.repeat < 1:
         p.error("--repeat must be at least 1")
+    if args.repeat_large is None:
+        args.repeat_large = args.repeat
+    if args.repeat_large < 1:
+        p.error("--repeat-large must be at least 1")
     return args
+
+
+def _large_note(args: argparse.Namespace, large_from: int) -> str:
+    """How many runs the largest cases got, when that differs from --repeat."""
+    if args.repeat_large == args.repeat:
+        return ""
+    return f" (best of {args.repeat_large} from {args.large_from} triangles)"
 
 
 def select_tools(args: argparse.Namespace, log) -> list:
@@ -158,7 +178,8 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_batch and args.batch_files > 0:
         batch = meshes.batch_case(args.cache, args.batch_files, log=log)
 
-    log(f"\n== single files, best of {args.repeat}")
+    large_from = meshes.parse_size(args.large_from)
+    log(f"\n== single files, best of {args.repeat}{_large_note(args, large_from)}")
     single: list[Measurement] = []
     profiles: dict[str, dict[str, float]] = {}
     timings_supported = True
@@ -168,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
             single_file_jobs(tools, mesh),
             case=mesh.label,
             fmt=mesh.fmt,
-            repeat=args.repeat,
+            repeat=args.repeat if mesh.expected.triangles < large_from else args.repeat_large,
             cwd=REPO,
             timeout=args.timeout,
             check=check_single(mesh.expected),
@@ -288,9 +309,10 @@ def render(args: argparse.Namespace, o: Outcome, log: Callable[[str], None]) -> 
     if o.single:
         mats = report.matrices(o.single)
         heads, rows = mats["ratio"]
-        title = f"wall time, best of {args.repeat}: {base_note}"
+        runs = f"{args.repeat}{_large_note(args, meshes.parse_size(args.large_from))}"
+        title = f"wall time, best of {runs}: {base_note}"
         log(f"\n== {title}\n" + report.text_table(heads, rows))
-        md += [f"### Wall time (best of {args.repeat})", "", base_note + ".", ""]
+        md += [f"### Wall time (best of {runs})", "", base_note + ".", ""]
         md += [report.md_table(heads, rows), ""]
         heads, rows = mats["rss"]
         log("\n== peak RSS, MiB (largest of the runs)\n" + report.text_table(heads, rows))

@@ -347,7 +347,7 @@ def corner_fans(faces, n_vertices):
     slots = np.empty(2 * largest, dtype=np.int64)
     parent = np.empty(largest, dtype=np.int64)
     fan_of_corner = np.empty(n, dtype=np.int32)
-    fan_vertex = np.empty(n, dtype=np.int32)
+    fan_vertex = np.empty(n_vertices + 16, dtype=np.int32)  # grown if vertices have several
     n_fans = 0
     for v in range(n_vertices):
         s, e = start[v], start[v + 1]
@@ -391,6 +391,10 @@ def corner_fans(faces, n_vertices):
         for t in range(d):
             r = _root_local(parent, t)
             if r == t:
+                if n_fans == fan_vertex.size:
+                    grown = np.empty(2 * fan_vertex.size, dtype=np.int32)
+                    grown[:n_fans] = fan_vertex
+                    fan_vertex = grown
                 fan_vertex[n_fans] = v
                 slots[t] = n_fans
                 n_fans += 1

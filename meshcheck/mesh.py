@@ -43,3 +43,4 @@ class Mesh:
     source: SourceFacts
     face_source: np.ndarray | None = None
     stored_normals: np.ndarray | None = None
+    corner_soup: bool = False  # faces[f] == (3f, 3f+1, 3f+2): STL, every corner its own vertex

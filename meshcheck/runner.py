@@ -179,7 +179,8 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
         )
     clock.lap("read")
     welded = weld(mesh.vertices, options.weld, options.weld_tolerance)
-    faces = welded.remap[mesh.faces]
+    # an STL's faces are its corners in order: the welded faces are the weld map itself
+    faces = welded.remap.reshape(-1, 3) if mesh.corner_soup else welded.remap[mesh.faces]
     clock.lap("weld")
     degenerate = topology.degenerate_mask(faces)
     analysed = np.flatnonzero(~degenerate)

@@ -59,7 +59,10 @@ def compute(
 ) -> dict[str, Any]:
     """Assemble the stats dict in STAT_NAMES order (`vertices_used`: welded, by any face)."""
     file_used = np.zeros(mesh.vertices.shape[0], dtype=bool)
-    file_used[mesh.faces.reshape(-1)] = True
+    if mesh.corner_soup:
+        file_used[:] = True
+    else:
+        file_used[mesh.faces.reshape(-1)] = True
     analysed_used = np.zeros(topo.n_vertices, dtype=bool)
     analysed_used[topo.faces.reshape(-1)] = True
     v_analysed = int(analysed_used.sum())

@@ -320,8 +320,10 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     face_component = patch_comp[patch]
     face_component = _first_use_order(face_component, n_comp) if n_faces else face_component
 
+    boundary_halves = order[starts[edge_count == 1]]
+    del order, starts  # big meshes: the fans need the memory
     fans, loops = _fans_and_loops(
-        src, order, starts, edge_count, h1, h2, same_way, half_edge_edge, n_vertices
+        src, boundary_halves, edge_count, h1, h2, same_way, half_edge_edge, n_vertices
     )
     vertex_fans, fan_vertex, fan_of_corner = fans
     loop_of_edge, loop_sizes, loop_first_half, loop_closed = loops
@@ -330,7 +332,7 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     on_nm = np.zeros(n_vertices, dtype=bool)
     on_nm[edges[edge_count > 2].reshape(-1)] = True
 
-    del order, h1, h2, same_way  # big meshes: what follows needs the memory
+    del h1, h2, same_way  # big meshes: what follows needs the memory
     if n_comp == 1:  # the common case, without per-corner component arrays (16 B a corner)
         one = np.ones(1, dtype=np.int64)
         comp_faces = one * n_faces
@@ -420,8 +422,7 @@ def _rotation_fans(
 
 def _fans_and_loops(
     src: np.ndarray,
-    order: np.ndarray,
-    starts: np.ndarray,
+    bh: np.ndarray,
     edge_count: np.ndarray,
     h1: np.ndarray,
     h2: np.ndarray,
@@ -434,7 +435,7 @@ def _fans_and_loops(
     Corner 3f+k sits at vertex faces[f,k]; half-edge 3f+k starts at corner 3f+k and ends at
     corner next(3f+k). Across a manifold edge the corners at each end vertex are joined.
     A boundary loop links the two end fans of each boundary edge, so two holes touching at a
-    pinch vertex stay two loops.
+    pinch vertex stay two loops. `bh` holds the half-edge of each boundary edge, in edge order.
     """
 
     def next_corner(h: np.ndarray) -> np.ndarray:
@@ -464,8 +465,6 @@ def _fans_and_loops(
         else np.zeros(n_vertices, dtype=np.int64)
     )
 
-    boundary_runs = starts[edge_count == 1]
-    bh = order[boundary_runs]
     start_fan = fan_label[bh]
     end_fan = fan_label[next_corner(bh)]
     n_edges = edge_count.size

@@ -33,6 +33,9 @@ SUMMARY = "Vertices have NaN or infinite coordinates."
 def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
+    with np.errstate(all="ignore"):  # a finite sum means every coordinate is finite
+        if np.isfinite(ctx.mesh.vertices.sum()):
+            return
     finite = np.isfinite(ctx.mesh.vertices)
     if finite.all():
         return

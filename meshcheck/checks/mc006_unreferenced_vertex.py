@@ -34,6 +34,8 @@ FIXABLE = "remove-unreferenced"
 def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
+    if not ctx.stats["unreferenced_vertices"]:
+        return  # the stats counted them already
     n = ctx.mesh.vertices.shape[0]
     used = np.zeros(n, dtype=bool)
     used[ctx.mesh.faces.reshape(-1)] = True

@@ -49,7 +49,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     precision = ctx.mesh.source.float_precision
     tiny = float(np.finfo(np.float32 if precision == "float32" else np.float64).tiny)
     if ctx.weld.mode == "exact":  # each file vertex has the coordinates of a welded vertex
-        chunks = np.array_split(ctx.file_vertex, max(1, ctx.file_vertex.size // 2**20))
+        chunks = np.array_split(ctx.file_vertex, max(1, ctx.file_vertex.size // 2**18))
         if not any(_any_extreme(vertices[ids], tiny) for ids in chunks):
             return
     magnitude = np.abs(vertices)

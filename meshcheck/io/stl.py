@@ -108,10 +108,7 @@ def _read_binary(data: bytes, declared: int, count: int, trailing: int) -> Mesh:
         notes=tuple(notes),
     )
     return Mesh(
-        vertices=vertices,
-        faces=faces,
-        source=source,
-        stored_normals=normals,
+        vertices=vertices, faces=faces, source=source, stored_normals=normals, corner_soup=True
     )
 
 
@@ -201,7 +198,9 @@ def _read_ascii(data: bytes, max_faces: int | None) -> Mesh:
         trailing_bytes=trailing,
         notes=tuple(extra),
     )
-    return Mesh(vertices=vertices, faces=faces, source=source, stored_normals=normals)
+    return Mesh(
+        vertices=vertices, faces=faces, source=source, stored_normals=normals, corner_soup=True
+    )
 
 
 def _lines(tokens, positions: np.ndarray):

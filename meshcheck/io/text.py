@@ -256,6 +256,9 @@ def quiet_nans(values: np.ndarray) -> np.ndarray:
     A signalling NaN raises "invalid value" in every later arithmetic step; as a quiet NaN it
     is what it means, a coordinate that is not a number (MC004).
     """
+    with np.errstate(invalid="ignore", over="ignore"):
+        if values.size and np.isfinite(values.sum()):
+            return values  # no NaN at all (one pass, no mask)
     nan = np.isnan(values)
     if nan.any():
         values[nan] = np.nan
