@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from bench import measure, meshes, report
+from bench import measure, meshes, report, targets
 from bench.run import (
     Job,
     Measurement,
@@ -337,9 +337,7 @@ def render(args: argparse.Namespace, o: Outcome, log: Callable[[str], None]) -> 
     fails = report.failure_lines(everything)
     if fails:
         log("\n== failures\n" + "\n".join(fails))
-    if args.write_docs:
-        write_docs(o, md, wrong, fails)
-    return {
+    raw = {
         "machine": o.facts,
         "versions": o.versions,
         "args": {k: str(v) for k, v in vars(args).items()},
@@ -348,6 +346,12 @@ def render(args: argparse.Namespace, o: Outcome, log: Callable[[str], None]) -> 
         "batch": [m.to_json() for m in o.batch],
         "batch_single_file": [m.to_json() for m in o.batch_single.values()],
     }
+    judged = targets.target_lines(raw)
+    if judged:
+        log("\n== targets\n" + "\n".join(judged[6:]))
+    if args.write_docs:
+        write_docs(o, judged + md, wrong, fails)
+    return raw
 
 
 def write_docs(o: Outcome, md: list[str], wrong: list[str], fails: list[str]) -> None:

@@ -358,7 +358,7 @@ def versions(peer_python: str, python: str, cwd: Path) -> dict[str, str]:
     src = (
         "import importlib.metadata as m, json, sys\n"
         "d = {'python': sys.version.split()[0]}\n"
-        "for p in ('numpy', 'scipy', 'trimesh', 'pymeshlab', 'manifold3d', 'open3d'):\n"
+        "for p in ('numpy', 'scipy', 'numba', 'trimesh', 'pymeshlab', 'manifold3d', 'open3d'):\n"
         "    try: d[p] = m.version(p)\n"
         "    except m.PackageNotFoundError: pass\n"
         "print(json.dumps(d))"

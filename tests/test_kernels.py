@@ -114,3 +114,35 @@ def test_spatial_order_is_identical(monkeypatch) -> None:
     plain, compiled = _both(monkeypatch, lambda: spatial_order(verts, faces))
     for x, y in zip(plain, compiled, strict=True):
         np.testing.assert_array_equal(x, y)
+
+
+def test_without_numba_the_numpy_path_runs(monkeypatch) -> None:
+    """No numba (or no LLVM, or no memory to compile): the same answers, from numpy."""
+    verts, faces = torus(20, 10)
+    expected = topology.build(faces, len(verts))
+    monkeypatch.setattr(kernels, "_module", None)
+    monkeypatch.setattr(kernels, "_tried", True)
+    monkeypatch.setenv("MESHCHECK_KERNELS", "numba")
+    assert not kernels.available() and not kernels.wanted(10**9)
+    _assert_same_topology(expected, topology.build(faces, len(verts)))
+
+
+def test_preload_loads_in_a_thread_and_settings_are_honoured(monkeypatch) -> None:
+    import threading
+
+    monkeypatch.setattr(kernels, "_tried", False)
+    monkeypatch.setattr(kernels, "_module", None)
+    monkeypatch.setenv("MESHCHECK_KERNELS", "numpy")
+    kernels.preload(10**9)  # forced numpy: nothing is loaded
+    assert not kernels.wanted(10**9) and not kernels._tried
+    monkeypatch.setenv("MESHCHECK_KERNELS", "auto")
+    kernels.preload(kernels.PRELOAD_BYTES - 1)  # a small file: nothing is loaded
+    assert not kernels._tried
+    assert not kernels.wanted(kernels.MIN_ELEMENTS - 1)  # small arrays never load numba
+    assert not kernels._tried
+    kernels.preload(kernels.PRELOAD_BYTES)
+    for loader in threading.enumerate():
+        if loader.name == "meshcheck-kernels":  # still loading (else it already finished)
+            loader.join(timeout=120)
+    assert kernels._tried and kernels._module is not None
+    assert kernels.wanted(kernels.MIN_ELEMENTS_LOADED)  # once loaded, from 20k rows
