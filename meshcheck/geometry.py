@@ -49,39 +49,10 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
             twice_area, lengths, angle_sum, cross, volume_terms, all_finite = kernels.face_measures(
                 vertices, faces, centre
             )
-            return Geometry(
-                bbox_min=bbox_min,
-                bbox_max=bbox_max,
-                diagonal=diagonal,
-                face_area=0.5 * twice_area,
-                edge_length=lengths,
-                vertex_angle_sum=angle_sum,
-                cross=cross,
-                signed_volume_terms=volume_terms,
-                finite=finite and all_finite and not tiny_extent,
+        else:
+            twice_area, lengths, angle_sum, cross, volume_terms, all_finite = _face_measures(
+                vertices, faces, centre
             )
-        columns = [np.ascontiguousarray(vertices[:, axis]) - centre[axis] for axis in range(3)]
-        f0, f1, f2 = (np.ascontiguousarray(faces[:, k]) for k in range(3))
-        p0 = [np.take(c, f0) for c in columns]
-        p1 = [np.take(c, f1) for c in columns]
-        p2 = [np.take(c, f2) for c in columns]
-        e0 = [b - a for a, b in zip(p0, p1, strict=True)]  # corner 0 -> 1
-        e1 = [b - a for a, b in zip(p1, p2, strict=True)]  # corner 1 -> 2
-        e2 = [b - a for a, b in zip(p2, p0, strict=True)]  # corner 2 -> 0
-        normal = _cross(e0, [-c for c in e2])
-        twice_area = np.sqrt(normal[0] ** 2 + normal[1] ** 2 + normal[2] ** 2)
-        lengths = np.stack([_norm(e0), _norm(e1), _norm(e2)], axis=1)
-        dots = (-_dot(e0, e2), -_dot(e1, e0), -_dot(e2, e1))
-        angles = np.stack([np.arctan2(twice_area, d) for d in dots], axis=1).reshape(-1)
-        angle_sum = np.bincount(faces.reshape(-1), weights=angles, minlength=vertices.shape[0])
-        del angles  # big meshes: 24 bytes per face
-        volume_terms = _dot(p0, normal) / 6.0
-        measurable = (
-            finite
-            and bool(np.isfinite(twice_area).all() and np.isfinite(lengths).all())
-            and bool(np.isfinite(volume_terms).all())
-            and not tiny_extent
-        )
     return Geometry(
         bbox_min=bbox_min,
         bbox_max=bbox_max,
@@ -89,10 +60,34 @@ def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geomet
         face_area=0.5 * twice_area,
         edge_length=lengths,
         vertex_angle_sum=angle_sum,
-        cross=np.stack(normal, axis=1),
+        cross=cross,
         signed_volume_terms=volume_terms,
-        finite=measurable,
+        finite=finite and all_finite and not tiny_extent,
     )
+
+
+def _face_measures(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray) -> tuple:
+    """(twice_area, lengths, vertex angle sums, normals, volume terms, all finite), by columns."""
+    columns = [np.ascontiguousarray(vertices[:, axis]) - centre[axis] for axis in range(3)]
+    f0, f1, f2 = (np.ascontiguousarray(faces[:, k]) for k in range(3))
+    p0 = [np.take(c, f0) for c in columns]
+    p1 = [np.take(c, f1) for c in columns]
+    p2 = [np.take(c, f2) for c in columns]
+    e0 = [b - a for a, b in zip(p0, p1, strict=True)]  # corner 0 -> 1
+    e1 = [b - a for a, b in zip(p1, p2, strict=True)]  # corner 1 -> 2
+    e2 = [b - a for a, b in zip(p2, p0, strict=True)]  # corner 2 -> 0
+    normal = _cross(e0, [-c for c in e2])
+    twice_area = np.sqrt(normal[0] ** 2 + normal[1] ** 2 + normal[2] ** 2)
+    lengths = np.stack([_norm(e0), _norm(e1), _norm(e2)], axis=1)
+    dots = (-_dot(e0, e2), -_dot(e1, e0), -_dot(e2, e1))
+    angles = np.stack([np.arctan2(twice_area, d) for d in dots], axis=1).reshape(-1)
+    angle_sum = np.bincount(faces.reshape(-1), weights=angles, minlength=vertices.shape[0])
+    del angles  # big meshes: 24 bytes per face
+    volume_terms = _dot(p0, normal) / 6.0
+    all_finite = bool(np.isfinite(twice_area).all() and np.isfinite(lengths).all()) and bool(
+        np.isfinite(volume_terms).all()
+    )
+    return twice_area, lengths, angle_sum, np.stack(normal, axis=1), volume_terms, all_finite
 
 
 def _cross(u: list[np.ndarray], v: list[np.ndarray]) -> list[np.ndarray]:
