@@ -41,6 +41,10 @@ class _Worker:
 def _worker_main(conn: Connection, memory_limit: int, cache_dir: str | None) -> None:
     """Worker loop: receive (index, path, options), send (index, report dict)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the supervisor handles Ctrl-C
+    # a worker analyses one file at a time on one core: BLAS thread pools of libraries loaded
+    # later (scipy, via numba) would only cost memory, and under --max-memory fail noisily
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
     if memory_limit:
         try:
             import resource

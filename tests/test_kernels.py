@@ -146,3 +146,41 @@ def test_preload_loads_in_a_thread_and_settings_are_honoured(monkeypatch) -> Non
             loader.join(timeout=120)
     assert kernels._tried and kernels._module is not None
     assert kernels.wanted(kernels.MIN_ELEMENTS_LOADED)  # once loaded, from 20k rows
+
+
+def test_a_big_file_under_a_memory_limit_fails_cleanly(tmp_path) -> None:
+    """The kernels' libraries start no thread pools in a worker: no noise, a coded record."""
+    import subprocess
+    import sys
+
+    from bench.meshes import torus as bench_torus
+    from bench.meshes import write_stl
+
+    verts, faces = bench_torus(500, 250)  # 250k triangles: the kernels are loaded
+    path = tmp_path / "big.stl"
+    write_stl(path, verts, faces, "test")
+    ok = subprocess.run(
+        [sys.executable, "-m", "meshcheck", "check", "--no-cache", "--format", "json", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert ok.returncode == 0, ok.stderr
+    assert '"genus": 1' in ok.stdout
+    tight = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "meshcheck",
+            "check",
+            "--no-cache",
+            "--max-memory",
+            "150MiB",
+            str(path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert tight.returncode == 1 and "MC008" in tight.stdout, tight.stdout + tight.stderr
+    assert "OpenBLAS" not in tight.stderr and "Traceback" not in tight.stderr, tight.stderr
