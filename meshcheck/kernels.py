@@ -93,11 +93,11 @@ def _warm_up(compiled: ModuleType) -> None:
     """Load (or compile, the first time) every kernel now, on tiny inputs, so a failure to
     compile shows here — and the numpy path takes over — rather than mid-analysis."""
     pair = np.array([0, 1], dtype=np.int64)
-    compiled.group_rows(np.zeros((2, 3), dtype=np.uint64), np.zeros(0, dtype=np.bool_), True)
-    compiled.edge_table(np.array([[0, 1, 2]], dtype=np.int64), 3)
-    compiled.components(2, pair, pair[::-1].copy())
-    compiled.corner_fans(np.array([[0, 1, 2]], dtype=np.int64), 3)
     triangle = np.array([[0, 1, 2]], dtype=np.int64)
+    compiled.group_rows(np.zeros((2, 3), dtype=np.uint64), np.zeros(0, dtype=np.bool_), True)
+    compiled.edge_table(triangle, 3)
+    compiled.components(2, pair, pair[::-1].copy())
+    compiled.corner_fans(triangle, 3)
     compiled.face_measures(np.eye(3), triangle, np.zeros(3))
     compiled.faces_by_first_vertex(np.arange(3, dtype=np.int64), triangle)
 

@@ -272,13 +272,13 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     n_faces = faces.shape[0]
     src = faces.reshape(-1)
     table = _edge_table(faces, n_vertices)
-    order, starts, edge_count, half_edge_edge = table[:4]
-    edges, first_half, h1, h2, same_way = table[4], table[5], table.h1, table.h2, table.same_way
+    order, starts, edge_count = table.order, table.starts, table.edge_count
+    half_edge_edge, edges, first_half = table.half_edge_edge, table.edges, table.first_half
+    h1, h2, same_way, pillow = table.h1, table.h2, table.same_way, table.pillow
     inconsistent_edges = table.manifold_edges[same_way]
 
     # two faces on one vertex set share all three edges: across a manifold edge they have
     # the same opposite vertex (a pillow); otherwise their edges are non-manifold
-    pillow = table.pillow
     heavy = edge_count > 2
     heavy_pos = _later_in_runs(starts[heavy], edge_count[heavy]) if heavy.any() else starts[:0]
     twin_candidates = np.unique(
