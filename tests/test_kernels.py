@@ -76,6 +76,10 @@ def test_weld_groups_are_identical(monkeypatch) -> None:
     np.testing.assert_array_equal(plain, compiled)
     finite = np.isfinite(points).all(axis=1)
     assert np.unique(compiled[~finite]).size == int((~finite).sum())  # never welded
+    rows = np.where(np.isfinite(points), points, 7.0) + 0.0  # bit rows, some forced single
+    plain_rows, compiled_rows = _both(monkeypatch, lambda: weld.row_groups(rows, ~finite))
+    np.testing.assert_array_equal(plain_rows, compiled_rows)
+    np.testing.assert_array_equal(plain_rows, plain)  # same groups as the float weld
 
 
 def test_face_measures_are_identical(monkeypatch) -> None:
