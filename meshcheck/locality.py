@@ -60,8 +60,9 @@ def spatial_order(
     with np.errstate(all="ignore"):
         finite = np.isfinite(points).all(axis=1)
         if finite.any():
-            low = points[finite].min(axis=0)
-            span = np.maximum(points[finite].max(axis=0) - low, np.finfo(float).tiny)
+            measured = points if finite.all() else points[finite]  # no copy in the usual case
+            low = measured.min(axis=0)
+            span = np.maximum(measured.max(axis=0) - low, np.finfo(float).tiny)
             cells = (1 << axis_bits) - 1
             grid = np.clip((points - low) / span * cells, 0, cells)
             grid[~finite] = 0

@@ -541,3 +541,18 @@ def test_cli_timings_give_junit_times(tmp_cwd) -> None:
     assert float(root.find("testsuite/testcase").get("time")) >= 0
     assert float(root.find("testsuite").get("time")) >= 0
     assert "time" not in cli("--format", "junit", str(FIXTURES / "torus.obj")).output
+
+
+def test_fan_triangulation_of_triangles_only_matches_the_general_path() -> None:
+    import numpy as np
+
+    from meshcheck.io.text import fan_triangulate
+
+    flat = np.random.default_rng(1).integers(0, 50, size=60).astype(np.int32)
+    faces, source = fan_triangulate(np.full(20, 3), flat)  # the triangles-only shortcut
+    mixed_faces, mixed_source = fan_triangulate(np.array([3] * 19 + [4]), np.append(flat, 7))
+    np.testing.assert_array_equal(faces, flat.reshape(-1, 3))
+    assert faces.dtype == np.int64 and not np.shares_memory(faces, flat)
+    np.testing.assert_array_equal(source, np.arange(20))
+    np.testing.assert_array_equal(mixed_faces[:19], faces[:19])  # the general path agrees
+    np.testing.assert_array_equal(mixed_source[:19], source[:19])

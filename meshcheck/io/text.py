@@ -272,6 +272,10 @@ def fan_triangulate(sizes: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np
     indices produce no triangle (the caller reports them).
     """
     sizes = sizes.astype(np.int64, copy=False)
+    if sizes.size and flat.size == 3 * sizes.size and bool((sizes == 3).all()):
+        # only triangles (most files): the records are the faces, nothing to fan out
+        faces = flat.astype(np.int64).reshape(-1, 3)  # a copy, as the general path makes
+        return faces, np.arange(sizes.size, dtype=np.int64)
     starts = np.concatenate(([0], np.cumsum(sizes)[:-1])) if sizes.size else sizes
     n_tri = np.maximum(sizes - 2, 0)
     total = int(n_tri.sum())
