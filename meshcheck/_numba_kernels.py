@@ -300,14 +300,6 @@ def faces_by_first_vertex(rank, faces):
 
 
 @nb.njit(**_JIT)
-def _root_local(parent, t):
-    while parent[t] != t:
-        parent[t] = parent[parent[t]]
-        t = parent[t]
-    return t
-
-
-@nb.njit(**_JIT)
 def corner_fans(faces, n_vertices):
     """Fan id of every corner: the corners at one vertex joined across its manifold edges.
 
@@ -381,15 +373,15 @@ def corner_fans(faces, n_vertices):
             while run < m and keys[run] == keys[j]:
                 run += 1
             if run - j == 2:  # a manifold edge: its two corners at v share a fan
-                a = _root_local(parent, slots[j])
-                b = _root_local(parent, slots[j + 1])
+                a = _root(parent, slots[j])
+                b = _root(parent, slots[j + 1])
                 if a < b:
                     parent[b] = a
                 elif b < a:
                     parent[a] = b
             j = run
         for t in range(d):
-            r = _root_local(parent, t)
+            r = _root(parent, t)
             if r == t:
                 if n_fans == fan_vertex.size:
                     grown = np.empty(2 * fan_vertex.size, dtype=np.int32)
