@@ -44,3 +44,14 @@ def corpus_available() -> bool:
         and (CORPUS / "CONSENSUS.tsv").is_file()
         and not os.environ.get("MESHCHECK_NO_CORPUS")
     )
+
+
+def split_runner():
+    """A click CliRunner whose result keeps stderr apart from stdout, on click 8.1 (where that
+    takes `mix_stderr=False`) as on 8.2 and later (where it is the default)."""
+    from click.testing import CliRunner
+
+    try:
+        return CliRunner(mix_stderr=False)  # type: ignore[call-arg]
+    except TypeError:
+        return CliRunner()

@@ -12,7 +12,7 @@ from click.testing import CliRunner
 
 import meshcheck.runner
 from meshcheck.cli import main
-from tests.conftest import FIXTURES
+from tests.conftest import FIXTURES, split_runner
 
 
 def run(*args: str) -> tuple[int, str]:
@@ -79,7 +79,7 @@ def test_fifo_and_symlink_loop_in_a_folder(tmp_path) -> None:
     folder = sample_folder(tmp_path, ("torus.obj",))
     os.mkfifo(folder / "pipe.stl")
     (folder / "loop").symlink_to(folder)
-    runner = CliRunner()
+    runner = split_runner()
     result = runner.invoke(
         main, ["check", "--format", "json", "--follow-symlinks", "--no-cache", str(folder)]
     )
@@ -181,28 +181,42 @@ def test_ctrl_c_stops_workers_prints_a_partial_summary_and_exits_130(tmp_path) -
 
     shutil.copy(FIXTURES / "torus.obj", tmp_path / "a.obj")
     shutil.copy(FIXTURES / "torus.obj", tmp_path / "slow.obj")
+    marker = tmp_path.parent / f"{tmp_path.name}.working"
+    # the slow file says it is being worked on (a marker file) before it sleeps: the signal is
+    # sent on that evidence, never after a fixed delay that a busy machine can outrun
     script = (
-        "import time, meshcheck.runner as r\n"
+        "import pathlib, time, meshcheck.runner as r\n"
         "real = r._analyse\n"
         "def slow(path, options, data=None):\n"
         "    if path.endswith('slow.obj'):\n"
+        f"        pathlib.Path({str(marker)!r}).write_text('working')\n"
         "        time.sleep(120)\n"
         "    return real(path, options, data)\n"
         "r._analyse = slow\n"
         "from meshcheck.cli import main\n"
         "main()\n"
     )
+    paths = [str(tmp_path)]
     proc = subprocess.Popen(
-        [sys.executable, "-c", script, "check", "--no-cache", "-j1", str(tmp_path)],
+        [sys.executable, "-c", script, "check", "--no-cache", "-j1", "--timeout", "600", *paths],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # a shell starts background jobs with SIGINT ignored, and Python then keeps it ignored:
+        # give the child the default disposition a terminal's Ctrl-C meets
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    time.sleep(3)
+    deadline = time.monotonic() + 120
+    while not marker.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    if not marker.exists():
+        proc.kill()
+        out, err = proc.communicate(timeout=60)
+        raise AssertionError(f"the slow file was never worked on; stdout: {out!r} stderr: {err!r}")
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, (out, err)
-    assert "interrupted" in err and "of 2 files done" in err and "Traceback" not in err
+    assert proc.returncode == 130, f"exit {proc.returncode}; stdout: {out!r}; stderr: {err!r}"
+    assert "interrupted" in err and "of 2 files done" in err and "Traceback" not in err, err
 
 
 def test_never_writes_over_a_file_found_in_a_folder(tmp_path) -> None:

@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from meshcheck.cli import main
-from tests.conftest import FIXTURES
+from tests.conftest import FIXTURES, split_runner
 
 
 def run(*args: str) -> tuple[int, str]:
@@ -214,7 +214,7 @@ def test_console_entry_point_turns_a_bug_into_exit_3(monkeypatch, capsys) -> Non
 
 
 def test_an_empty_folder_warns(tmp_path) -> None:
-    result = CliRunner().invoke(main, ["check", str(tmp_path)])
+    result = split_runner().invoke(main, ["check", str(tmp_path)])
     assert result.exit_code == 0 and "no mesh files" in result.stderr
 
 

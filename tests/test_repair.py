@@ -10,6 +10,7 @@ bytes), the engine crash / failure / timeout records, and the rules about existi
 
 from __future__ import annotations
 
+import enum
 import json
 import os
 import shutil
@@ -17,6 +18,7 @@ import signal
 import subprocess
 import sys
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -331,3 +333,84 @@ def test_unwritable_out_is_a_record_not_a_traceback(tmp_path) -> None:
         code == 1 and report["error"]["code"] == "MC021" and "could not write" in report["verdict"]
     )
     assert not (tmp_path / "no").exists()
+
+
+class _FakeError(enum.Enum):
+    NoError = 0
+    NotManifold = 2
+
+
+class _FakeManifoldError(Exception):
+    pass
+
+
+def _fake_manifold3d(style: str, status: str = "NotManifold") -> types.SimpleNamespace:
+    """A stand-in for manifold3d with 3.x (status()) or 4.x (raises) refusal style."""
+
+    class Solid:
+        def status(self) -> _FakeError:
+            return _FakeError[status if style == "3.x" else "NoError"]
+
+    def construct(mesh: object) -> Solid:
+        if style == "4.x" and status != "NoError":
+            raise _FakeManifoldError("Not manifold")
+        return Solid()
+
+    return types.SimpleNamespace(
+        Manifold=construct, ManifoldError=_FakeManifoldError, Error=_FakeError
+    )
+
+
+@pytest.mark.parametrize("style", ["3.x", "4.x"])
+def test_manifold3d_refusal_reads_the_same_in_both_error_styles(style: str) -> None:
+    solid, status = engines.build_manifold(_fake_manifold3d(style), mesh=None)
+    assert (solid, status) == (None, "NotManifold")
+    solid, status = engines.build_manifold(_fake_manifold3d(style, "NoError"), mesh=None)
+    assert solid is not None and status == "NoError"
+
+
+def test_manifold3d_error_without_a_code_is_named_from_its_message() -> None:
+    fake = _fake_manifold3d("4.x")
+    assert engines.manifold_status_name(fake, _FakeManifoldError("Not manifold")) == "NotManifold"
+    assert engines.manifold_status_name(fake, _FakeManifoldError("odd words")) == "odd words"
+
+
+def test_other_exceptions_are_not_taken_for_a_refusal() -> None:
+    def construct(mesh: object) -> None:
+        raise ValueError("a bug, not an opinion")
+
+    fake = types.SimpleNamespace(Manifold=construct, ManifoldError=_FakeManifoldError)
+    with pytest.raises(ValueError):
+        engines.build_manifold(fake, mesh=None)
+
+
+def test_installed_manifold3d_refuses_an_open_triangle_as_not_manifold() -> None:
+    manifold3d = pytest.importorskip("manifold3d")
+    mesh = manifold3d.Mesh64(
+        vert_properties=np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]),
+        tri_verts=np.array([[0, 1, 2]], dtype=np.uint64),
+    )
+    assert engines.build_manifold(manifold3d, mesh) == (None, "NotManifold")
+
+
+def test_a_verifier_that_fails_is_reported_and_leaves_the_outcome_alone(
+    tmp_path, monkeypatch
+) -> None:
+    out = tmp_path / "fixed.ply"
+    monkeypatch.setattr(engines, "VERIFY_JOB", "os:_exit")  # os._exit(dict) raises TypeError
+    code, report = run(str(REPAIR / "flipped_face.ply"), "-o", str(out))
+    assert code == 0 and report["written"] and out.exists()
+    assert report["proof"]["fixed"] == ["MC402"]
+    assert report["verifier"]["error"]["code"] == "MC021"
+    assert "TypeError" in report["verifier"]["error"]["message"]
+
+
+def test_manifold_engine_collapses_a_zero_area_face(tmp_path) -> None:
+    # 3.x collapsed degenerate faces on construction; 4.x needs remove_degenerates()
+    out = tmp_path / "fixed.obj"
+    code, report = run(
+        str(ROOT / "fixtures" / "zero_area_face.obj"), "-o", str(out), "--engine", "manifold"
+    )
+    assert code == 0 and report["proof"]["fixed"] == ["MC501"]
+    step = next(s for s in report["steps"] if s["name"] == "manifold-cleanup")
+    assert step["status"] == "applied"

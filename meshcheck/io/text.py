@@ -242,10 +242,13 @@ def fast_table(
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # "input contained no data" and the like
+            # numpy 1.x reads "2.5" or an integer beyond 64 bits into an int column through a
+            # float, saying so only in this warning: treat it as "not such a table"
+            warnings.simplefilter("error", DeprecationWarning)
             table = np.loadtxt(
                 io.BytesIO(text), dtype=dtype, comments=None, ndmin=2, usecols=usecols
             )
-    except (ValueError, OverflowError, IndexError, TypeError):
+    except (ValueError, OverflowError, IndexError, TypeError, DeprecationWarning):
         return None
     return table if table.shape[0] == rows else None
 

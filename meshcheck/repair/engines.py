@@ -258,10 +258,12 @@ def manifold_job(payload: dict[str, Any]) -> dict[str, Any]:
         tri_verts=np.ascontiguousarray(payload["faces"], dtype=np.uint64),
         face_id=np.ascontiguousarray(payload["face_tags"], dtype=np.uint64),
     )
-    solid = manifold3d.Manifold(mesh)
-    status = solid.status().name
-    if status != "NoError":
+    solid, status = build_manifold(manifold3d, mesh)
+    if solid is None:
         return {"status": status}
+    # 4.x keeps degenerate triangles on construction (3.x collapsed them): ask for the collapse
+    if hasattr(solid, "remove_degenerates"):
+        solid = solid.remove_degenerates()
     out = solid.to_mesh64()
     props = np.asarray(out.vert_properties, dtype=np.float64)
     return {
@@ -286,22 +288,55 @@ def verify_job(payload: dict[str, Any]) -> dict[str, Any]:
     positions = np.zeros((welded.n_welded, 3))
     positions[welded.remap] = mesh.vertices
     faces = welded.remap[mesh.faces]
-    solid = manifold3d.Manifold(
+    solid, status = build_manifold(
+        manifold3d,
         manifold3d.Mesh64(
             vert_properties=np.ascontiguousarray(positions),
             tri_verts=np.ascontiguousarray(faces, dtype=np.uint64),
-        )
+        ),
     )
-    status = solid.status().name
     opinion: dict[str, Any] = {"manifold3d": {"status": status}}
-    if status == "NoError":
+    if solid is not None:
         opinion["manifold3d"].update(
             genus=int(solid.genus()), volume=float(solid.volume()), triangles=int(solid.num_tri())
         )
     if payload.get("pymeshlab", True):
         import pymeshlab
 
-        ms = pymeshlab.MeshSet()
-        ms.load_new_mesh(payload["path"])
-        opinion["pymeshlab"] = _measures(ms)
+        try:
+            ms = pymeshlab.MeshSet()
+            ms.load_new_mesh(payload["path"])
+            opinion["pymeshlab"] = _measures(ms)
+        except Exception as error:  # an opinion that could not be formed is still an opinion
+            opinion["pymeshlab"] = {"error": f"{type(error).__name__}: {error}"}
     return opinion
+
+
+def build_manifold(manifold3d: Any, mesh: Any) -> tuple[Any | None, str]:
+    """Build a Manifold and say whether manifold3d accepts it: (solid or None, status name).
+
+    Why one helper: manifold3d 3.x returns an object whose `status()` names the problem, 4.x
+    raises `ManifoldError` whose `code` (or message, "Not manifold") is that status. Both give
+    the same answer here, so a refusal stays an opinion and never becomes a crash of the job.
+    """
+    error_type = getattr(manifold3d, "ManifoldError", None)
+    try:
+        solid = manifold3d.Manifold(mesh)
+    except Exception as error:
+        if error_type is None or not isinstance(error, error_type):
+            raise
+        return None, manifold_status_name(manifold3d, error)
+    status = solid.status().name
+    return (solid if status == "NoError" else None), status
+
+
+def manifold_status_name(manifold3d: Any, error: BaseException) -> str:
+    """The status name (`NotManifold`, …) a ManifoldError stands for, from its code or message."""
+    code = getattr(error, "code", None)
+    name = getattr(code, "name", None)
+    if isinstance(name, str) and name:
+        return name
+    message = str(error).strip()
+    camel = "".join(word[:1].upper() + word[1:] for word in message.replace("_", " ").split())
+    known = getattr(getattr(manifold3d, "Error", None), "__members__", {})
+    return camel if camel in known or not known else (message or type(error).__name__)

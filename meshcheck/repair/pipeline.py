@@ -297,6 +297,8 @@ def _pymeshlab_record(name, params, record, split: bool, n_copies: int) -> StepR
 
 
 def _manifold(state: Any, options: FixOptions, steps: list[StepRecord]) -> Any:
+    import numpy as np
+
     from meshcheck.repair import engines
     from meshcheck.repair import steps as s
 
@@ -317,21 +319,31 @@ def _manifold(state: Any, options: FixOptions, steps: list[StepRecord]) -> Any:
         )
         return state
     before_faces, before_vertices = state.n_faces, int(payload["vertices"].shape[0])
+    before_triples = _vertex_sets(state.faces)
     state, _ = s.realign(state, groups, n_topo, result)
     removed = before_faces - state.n_faces
     merged = before_vertices - int(result["vertices"].shape[0])
-    changes = {"faces_removed": removed, "vertices_removed": merged}
+    rewired = int((~np.isin(_vertex_sets(state.faces), before_triples)).sum())
+    changes = {"faces_removed": removed, "vertices_removed": merged, "faces_rewired": rewired}
     steps.append(
         StepRecord(
             "manifold-cleanup",
             "manifold3d",
-            "applied" if removed or merged else "no change",
-            f"Manifold(Mesh64) accepted the mesh; it collapsed {removed} degenerate or needle "
-            f"faces and {merged} vertices",
+            "applied" if removed or merged or rewired else "no change",
+            f"manifold3d accepted the mesh; its degenerate-face cleanup removed {removed} "
+            f"faces and {merged} vertices and rewired {rewired} faces (edge swaps)",
             changes,
         )
     )
     return state
+
+
+def _vertex_sets(faces: Any) -> Any:
+    """One structured key per face: its sorted vertex ids, so faces compare as sets."""
+    import numpy as np
+
+    rows = np.ascontiguousarray(np.sort(faces.astype(np.int64), axis=1))
+    return rows.view(np.dtype((np.void, rows.dtype.itemsize * 3))).ravel()
 
 
 def _write_and_prove(
@@ -372,7 +384,8 @@ def _write_and_prove(
                     "verifier", engines.VERIFY_JOB, {"path": temp}, options.limits
                 )
             except EngineError as error:
-                return error_report(request, error.code, error.message, steps)
+                # a second opinion that could not be formed is reported, never the repair's fate
+                verifier = {"error": {"code": error.code, "message": error.message}}
         failing = proof.failing_after(Severity.parse(options.fail_on))
         ok = not failing and blocked is None
         if not request.dry_run and (ok or (request.keep_partial and blocked is None)):

@@ -86,17 +86,23 @@ def to_text(report: FixReport) -> str:
 
 def _opinions(verifier: dict[str, Any]) -> list[str]:
     out = []
+    failed = verifier.get("error")
+    if failed:
+        out.append(f"verifier    no opinion ({failed['code']}): {failed['message']}")
     m = verifier.get("manifold3d")
     if m:
         if m["status"] == "NoError":
             out.append(
-                f"manifold3d  NoError: an oriented 2-manifold, genus {m['genus']}, "
-                f"volume {m['volume']:.6g}, {m['triangles']} triangles"
+                f"manifold3d  NoError: an oriented 2-manifold, genus {m['genus']} (its "
+                f"convention: 1 − χ/2 over all shells), volume {m['volume']:.6g}, "
+                f"{m['triangles']} triangles"
             )
         else:
             out.append(f"manifold3d  {m['status']}: not accepted as an oriented 2-manifold")
     p = verifier.get("pymeshlab")
-    if p:
+    if p and "error" in p:
+        out.append(f"pymeshlab   no opinion: {p['error']}")
+    elif p:
         out.append(
             f"pymeshlab   two-manifold={p['is_mesh_two_manifold']}  V={p['vertices_number']} "
             f"E={p['edges_number']} F={p['faces_number']} holes={p['number_holes']} "
