@@ -149,6 +149,44 @@ def ply_binary(vertices=TETRA_V, faces=TETRA_F, *, header: str | None = None) ->
     return head.encode() + ply_binary_body(vertices, faces)
 
 
+def ply_vertex_list_header(
+    fmt: str, n_vertices: int, n_faces: int | None, count_type="uchar"
+) -> str:
+    """A tetrahedron header whose vertices carry `list <count_type> float texcoords` after x y z."""
+    faces = (
+        f"element face {n_faces}\nproperty list uchar int vertex_indices\n"
+        if n_faces is not None
+        else ""
+    )
+    return (
+        f"ply\nformat {fmt} 1.0\ncomment meshcheck hostile fixture\nelement vertex {n_vertices}\n"
+        "property float x\nproperty float y\nproperty float z\n"
+        f"property list {count_type} float texcoords\n{faces}end_header\n"
+    )
+
+
+def ply_vertex_list_ascii(lists: list[str], faces=TETRA_F, with_faces: bool = True) -> bytes:
+    """ASCII tetrahedron whose vertex rows end with the given list text (count and items)."""
+    head = ply_vertex_list_header("ascii", len(TETRA_V), len(faces) if with_faces else None)
+    rows = zip(TETRA_V, lists, strict=True)
+    body = [f"{x:g} {y:g} {z:g} {tail}".rstrip() for (x, y, z), tail in rows]
+    if with_faces:
+        body += [" ".join(str(i) for i in (len(f), *f)) for f in faces]
+    return (head + "\n".join(body) + "\n").encode()
+
+
+def ply_vertex_list_binary(lengths: list[int], with_faces: bool = True) -> bytes:
+    """Binary LE tetrahedron whose vertices carry float lists of the given lengths."""
+    head = ply_vertex_list_header("binary_little_endian", 4, 4 if with_faces else None)
+    out = b""
+    for vertex, n in zip(TETRA_V, lengths, strict=True):
+        out += struct.pack("<3fB", *vertex, n) + struct.pack(f"<{n}f", *([0.5] * n))
+    if with_faces:
+        for face in TETRA_F:
+            out += struct.pack("<B", len(face)) + struct.pack(f"<{len(face)}i", *face)
+    return head.encode() + out
+
+
 def off_text(vertices=TETRA_V, faces=TETRA_F, *, counts: str | None = None, tail="") -> bytes:
     lines = ["OFF", counts or f"{len(vertices)} {len(faces)} 0"]
     lines += [f"{x:g} {y:g} {z:g}" for x, y, z in vertices]
@@ -605,6 +643,55 @@ def cases() -> list[Case]:
             "a binary cube of 3 quads and 6 triangles (valid)",
             ply_binary(vertices=CUBE_V, faces=_cube_mixed()),
             "ok",
+        ),
+        Case(
+            "ply_point_cloud_vertex_lists.ply",
+            "a binary point cloud: 4 vertices with a texcoords list each and no face element",
+            ply_vertex_list_binary([2, 1, 0, 3], with_faces=False),
+            "ok",
+            findings=("MC002",),
+            message=("4 vertices",),
+        ),
+        Case(
+            "ply_vertex_list_missing.ply",
+            "an ASCII PLY whose header declares a vertex list property the rows do not hold",
+            ply_vertex_list_ascii(["", "", "", ""]),
+            "error",
+            "MC001",
+            message=("vertex 0", "list property 'texcoords'", "ends after 3 values"),
+        ),
+        Case(
+            "ply_vertex_list_past_end.ply",
+            "a binary PLY whose last vertex declares a list of 200 floats the file does not hold",
+            ply_vertex_list_binary([1, 1, 1, 200], with_faces=False)[: -199 * 4],
+            "error",
+            "MC013",
+            message=("vertex 3", "200"),
+        ),
+        Case(
+            "ply_vertex_list_negative.ply",
+            "an ASCII PLY whose vertex 1 declares a list length of -2",
+            ply_vertex_list_ascii(["1 0.5", "-2 0.5 0.5", "0", "0"]),
+            "error",
+            "MC001",
+            message=("vertex 1", "-2"),
+        ),
+        Case(
+            "ply_vertex_list_enormous.ply",
+            "an ASCII PLY whose vertex 2 declares a list length of 10**30",
+            ply_vertex_list_ascii(["0", "0", "1" + "0" * 30 + " 1", "0"]),
+            "error",
+            "MC001",
+            message=("vertex 2",),
+        ),
+        Case(
+            "ply_vertex_list_float_count.ply",
+            "a PLY whose vertex list property has a float count type",
+            ply_vertex_list_header("ascii", 4, 4, count_type="float").encode()
+            + b"0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n",
+            "error",
+            "MC007",
+            message=("list",),
         ),
         Case(
             "ply_binary_truncated.ply",

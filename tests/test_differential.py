@@ -18,6 +18,10 @@ from tests.conftest import CORPUS, FIXTURES, corpus_available
 PYMESHLAB_EXCEPTIONS = {
     "cube_binary_be.ply": "pymeshlab misreads PLY face lists with a ushort count",
     "wrapped_records.off": "pymeshlab cannot read OFF records that wrap lines",
+    "cube_face_texcoords.ply": "pymeshlab refuses quads whose faces carry a texcoord list "
+    "('Face with more than 3 vertices')",
+    "cube_vendor_element_binary_be.ply": "pymeshlab (and trimesh) misread a binary element "
+    "other than vertex/face whose lists vary in length ('Unexpected EOF')",
 }
 COMPARED = [
     p.name

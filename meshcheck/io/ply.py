@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -97,6 +98,7 @@ def read_ply(data: bytes, max_faces: int | None = None) -> Mesh:
     faces, face_source = fan_triangulate(sizes, flat)
     short = np.flatnonzero(sizes < 3)
     x_type = next(p.type for p in vertex_el.properties if p.name == "x") if vertex_el else "f4"
+    notes = (*notes, *arrays.get("notes", ()))
     if trailing:
         what = "bytes" if order else "bytes of extra lines"
         notes = (*notes, f"{trailing} {what} after the last element not read")
@@ -114,6 +116,48 @@ def read_ply(data: bytes, max_faces: int | None = None) -> Mesh:
         notes=notes,
     )
     return Mesh(vertices=vertices, faces=faces, source=source, face_source=face_source)
+
+
+@dataclass(frozen=True)
+class VertexProperties:
+    """What a PLY's vertices carry besides x, y, z: what `fix` keeps when it writes PLY."""
+
+    scalars: dict[str, np.ndarray]  # colours, UVs, quality… in file order, declared types
+    lists: tuple[str, ...]  # names of list properties (read over, not carried)
+    other_elements: tuple[str, ...]  # elements other than vertex and face with records
+    face_properties: tuple[str, ...]  # face properties other than the index list
+
+
+def read_vertex_properties(data: bytes) -> VertexProperties:
+    """Read the vertex properties of PLY bytes with the reader's own header and body parsing
+    (so `fix` and `check` never disagree on what a file holds). Raises MeshReadError."""
+    encoding, elements, body_offset, _ = _parse_header(data)
+    order = _FORMATS[encoding]
+    body = memoryview(data)[body_offset:]
+    if order:
+        arrays, _ = _read_binary(body, elements, order, all_scalars=True)
+    else:
+        header_lines = data.count(b"\n", 0, body_offset) or data.count(b"\r", 0, body_offset)
+        arrays, _ = _read_ascii(bytes(body), elements, header_lines, all_scalars=True)
+    vertex = _find(elements, "vertex")
+    face = _find(elements, "face")
+    scalars = {
+        name: np.asarray(column)
+        for name, column in arrays.get("vertex_scalars", {}).items()
+        if name not in ("x", "y", "z")
+    }
+    return VertexProperties(
+        scalars=scalars,
+        lists=tuple(p.name for p in (vertex.properties if vertex else ()) if p.count_type),
+        other_elements=tuple(
+            e.name for e in elements if e.name not in ("vertex", "face") and e.count
+        ),
+        face_properties=tuple(
+            p.name
+            for p in (face.properties if face and face.count else ())
+            if p.name not in _INDEX_NAMES
+        ),
+    )
 
 
 def _find(elements: tuple[_Element, ...], name: str) -> _Element | None:
@@ -255,8 +299,11 @@ def _scalar_dtype(element: _Element, order: str) -> np.dtype:
     return np.dtype([(p.name, order + p.type) for p in element.properties])
 
 
-def _read_binary(body: memoryview, elements: tuple[_Element, ...], order: str) -> tuple[dict, int]:
-    """Every element in order: the geometry is kept, the rest only measured."""
+def _read_binary(
+    body: memoryview, elements: tuple[_Element, ...], order: str, all_scalars: bool = False
+) -> tuple[dict, int]:
+    """Every element in order: the geometry is kept, the rest only measured. With
+    `all_scalars`, every scalar vertex property is kept too (as "vertex_scalars")."""
     out: dict = {}
     offset = 0
     for element in elements:
@@ -275,27 +322,50 @@ def _read_binary(body: memoryview, elements: tuple[_Element, ...], order: str) -
             if element.name == "vertex":
                 records = np.frombuffer(body, dtype=dtype, count=element.count, offset=offset)
                 out["vertex"] = _xyz(records)
+                if all_scalars:
+                    out["vertex_scalars"] = {p.name: records[p.name] for p in element.properties}
             offset += need
         else:
-            sizes, flat, used = _binary_lists(body, offset, element, order)
+            scalars, lists, used = _binary_lists(body, offset, element, order, all_scalars)
             offset += used
-            if element.name == "face":
-                out["face"] = (sizes, flat)
+            if element.name == "vertex":
+                out["vertex"] = _xyz(scalars)
+                out["vertex_scalars"] = scalars
+            elif element.name == "face":
+                out["face"] = lists
     return out, len(body) - offset
 
 
-def _xyz(records: np.ndarray) -> np.ndarray:
-    vertices = np.empty((records.shape[0], 3), dtype=np.float64)
+def _xyz(records: Any) -> np.ndarray:
+    """The x, y, z columns of a record array (or of a dict of columns) as float64."""
+    count = len(records["x"])
+    vertices = np.empty((count, 3), dtype=np.float64)
     with np.errstate(invalid="ignore"):  # a signalling NaN stays a NaN (MC004), no warning
         for axis, name in enumerate("xyz"):
             vertices[:, axis] = records[name]
     return quiet_nans(vertices)
 
 
+def _wanted(element: _Element, all_scalars: bool = False) -> tuple[list[int], int | None]:
+    """Which properties an element's reading keeps: the scalar x, y, z of the vertices (every
+    scalar vertex property with `all_scalars`), the index list of the faces; every other
+    property is stepped over."""
+    props = element.properties
+    if element.name == "vertex":
+        keep = [i for i, p in enumerate(props) if p.count_type is None]
+        return [i for i in keep if all_scalars or props[i].name in ("x", "y", "z")], None
+    if element.name == "face":
+        return [], _index_position(props)
+    return [], None
+
+
 def _binary_lists(
-    body: memoryview, offset: int, element: _Element, order: str
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """Read an element with list properties; return (sizes, flat indices, bytes used)."""
+    body: memoryview, offset: int, element: _Element, order: str, all_scalars: bool = False
+) -> tuple[dict[str, np.ndarray], tuple[np.ndarray, np.ndarray], int]:
+    """Read an element with list properties.
+
+    Returns (the kept scalar columns by name, (sizes, flat indices) of the kept index list,
+    bytes used)."""
     props = element.properties
     remaining = len(body) - offset
     smallest = sum(np.dtype(p.count_type or p.type).itemsize for p in props)
@@ -305,6 +375,7 @@ def _binary_lists(
             f"truncated: element '{element.name}' declares {element.count} records, "
             f"at least {element.count * smallest} bytes, but {remaining} bytes remain",
         )
+    scalar_ids, index_prop = _wanted(element, all_scalars)
     first_counts = _peek_counts(body, offset, element, order)
     uniform = _uniform_dtype(props, first_counts, order)
     if uniform is not None and element.count * uniform.itemsize <= remaining:
@@ -315,9 +386,10 @@ def _binary_lists(
             if p.count_type
         )
         if same:
-            index_prop = _index_position(props)
+            scalars = {props[i].name: records[f"s_{i}"] for i in scalar_ids}
+            used = element.count * uniform.itemsize
             if index_prop is None:
-                return *_no_lists(), element.count * uniform.itemsize
+                return scalars, _no_lists(), used
             n = first_counts[index_prop]
             flat = (
                 records[f"l_{index_prop}"].astype(np.int64).reshape(-1)
@@ -325,8 +397,8 @@ def _binary_lists(
                 else np.zeros(0, dtype=np.int64)
             )
             sizes = np.full(element.count, n, dtype=np.int64)
-            return sizes, flat, element.count * uniform.itemsize
-    return _walk_lists(body, offset, element, order)
+            return scalars, (sizes, flat), used
+    return _walk_lists(body, offset, element, order, scalar_ids, index_prop)
 
 
 def _no_lists() -> tuple[np.ndarray, np.ndarray]:
@@ -379,11 +451,15 @@ def _uniform_dtype(props: tuple[_Property, ...], counts: dict, order: str) -> np
 
 
 def _walk_lists(
-    body: memoryview, offset: int, element: _Element, order: str
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """Sequential walk for lists of varying length: offsets first, then one vectorised gather."""
+    body: memoryview,
+    offset: int,
+    element: _Element,
+    order: str,
+    scalar_ids: list[int],
+    index_prop: int | None,
+) -> tuple[dict[str, np.ndarray], tuple[np.ndarray, np.ndarray], int]:
+    """Sequential walk for lists of varying length: offsets first, then vectorised gathers."""
     props = element.properties
-    index_prop = _index_position(props)
     raw = bytes(body[offset:])
     layout = [
         (np.dtype(order + (p.count_type or p.type)), np.dtype(p.type).itemsize, p.count_type)
@@ -392,6 +468,8 @@ def _walk_lists(
     byteorder = "little" if order == "<" else "big"
     starts = np.empty(element.count, dtype=np.int64)  # count <= bytes left, checked above
     counts = np.zeros(element.count, dtype=np.int64)
+    scalar_at = np.empty((element.count, len(scalar_ids)), dtype=np.int64)
+    column_of = {i: j for j, i in enumerate(scalar_ids)}
     position = 0
     size = len(raw)
     name = element.name
@@ -425,24 +503,37 @@ def _walk_lists(
                     raise MeshReadError(
                         "MC013", f"truncated: {name} {record} of {element.count} is cut short"
                     )
+                if i in column_of:
+                    scalar_at[record, column_of[i]] = position
                 position += head.itemsize
+    buf = np.frombuffer(raw, dtype=np.uint8)
+    scalars = {
+        props[i].name: _gather(buf, scalar_at[:, j], np.dtype(order + props[i].type))
+        for j, i in enumerate(scalar_ids)
+    }
     if index_prop is None:
-        return *_no_lists(), position
+        return scalars, _no_lists(), position
     item = np.dtype(order + props[index_prop].type)
     total = int(counts.sum())
     record_of = np.repeat(np.arange(element.count), counts)
     within = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
-    byte_at = starts[record_of] + within * item.itemsize
-    buf = np.frombuffer(raw, dtype=np.uint8)
-    gathered = buf[byte_at[:, None] + np.arange(item.itemsize)].reshape(-1).tobytes()
-    flat = np.frombuffer(gathered, dtype=item).astype(np.int64)
-    return counts, flat, position
+    flat = _gather(buf, starts[record_of] + within * item.itemsize, item).astype(np.int64)
+    return scalars, (counts, flat), position
 
 
-def _read_ascii(body: bytes, elements: tuple[_Element, ...], header_lines: int) -> tuple[dict, int]:
-    """One record per non-empty line; every element's lines are counted, the geometry parsed."""
+def _gather(buf: np.ndarray, byte_at: np.ndarray, item: np.dtype) -> np.ndarray:
+    """The values of type `item` that start at the byte offsets `byte_at` of `buf`."""
+    picked = buf[byte_at[:, None] + np.arange(item.itemsize)].reshape(-1).tobytes()
+    return np.frombuffer(picked, dtype=item)
+
+
+def _read_ascii(
+    body: bytes, elements: tuple[_Element, ...], header_lines: int, all_scalars: bool = False
+) -> tuple[dict, int]:
+    """One record per non-empty line; every element's lines are counted, the geometry parsed.
+    With `all_scalars`, every scalar vertex property is kept too (as "vertex_scalars")."""
     text, _ = normalise_text(body, "ply")
-    fast = _ascii_lines(text, elements)
+    fast = None if all_scalars else _ascii_lines(text, elements)
     if fast is not None:
         return fast
     tokens = tokenize(text)
@@ -469,8 +560,11 @@ def _read_ascii(body: bytes, elements: tuple[_Element, ...], header_lines: int) 
         cursor += element.count
         if element.name == "vertex":
             out["vertex"] = _ascii_vertices(words, first, length, lines, element)
+            if all_scalars:
+                out["vertex_scalars"] = _ascii_scalars(words, first, length, lines, element)
         elif element.name == "face":
-            out["face"] = _ascii_faces(words, first, length, lines, element)
+            out["notes"] = []
+            out["face"] = _ascii_faces(words, first, length, lines, element, out["notes"])
     trailing = 0
     if cursor < record_lines.size:
         trailing = tokens.size - int(tokens.start[record_first[cursor]])
@@ -523,48 +617,120 @@ def _ascii_vertices(
     words: list, first: np.ndarray, length: np.ndarray, lines: np.ndarray, element: _Element
 ) -> np.ndarray:
     names = [p.name for p in element.properties]
-    if any(p.count_type for p in element.properties):
-        raise MeshReadError("MC007", "PLY vertex element with list properties is not supported")
-    if length.size and (length != len(names)).any():
-        k = int(np.argmax(length != len(names)))
-        raise MeshReadError(
-            "MC001",
-            f"PLY vertex {k} (line {int(lines[k]) + 1}): {int(length[k])} values, the header "
-            f"declares {len(names)}",
-        )
-    columns = [names.index(axis) for axis in "xyz"]
-    take = (first[:, None] + np.array(columns)).ravel()
+    if not any(p.count_type for p in element.properties):
+        if length.size and (length != len(names)).any():
+            k = int(np.argmax(length != len(names)))
+            raise MeshReadError(
+                "MC001",
+                f"PLY vertex {k} (line {int(lines[k]) + 1}): {int(length[k])} values, the header "
+                f"declares {len(names)}",
+            )
+        positions = {axis: first + names.index(axis) for axis in "xyz"}
+    else:
+        positions, _ = _ascii_walk(words, first, length, lines, element)
+    take = np.stack([positions[axis] for axis in "xyz"], axis=1).ravel()
     where = lambda k: f"vertex {k // 3} (line {int(lines[k // 3]) + 1})"  # noqa: E731
     return to_float([words[i] for i in take.tolist()], "PLY value", where).reshape(-1, 3)
 
 
-def _ascii_faces(
+def _ascii_scalars(
     words: list, first: np.ndarray, length: np.ndarray, lines: np.ndarray, element: _Element
-) -> tuple[np.ndarray, np.ndarray]:
-    """Walk the properties in order with one cursor per record (vectorised over records)."""
-    cursor = first.copy()
-    sizes = flat = None
-    end = first + length
-    at_record = lambda k: f"face {k} (line {int(lines[k]) + 1})"  # noqa: E731
+) -> dict[str, np.ndarray]:
+    """Every scalar property of the element's records, by name, in its declared type."""
+    positions, _ = _ascii_walk(words, first, length, lines, element, all_scalars=True)
+    out = {}
     for prop in element.properties:
         if prop.count_type is None:
+            where = lambda k: f"{element.name} {k} (line {int(lines[k]) + 1})"  # noqa: E731
+            tokens = [words[i] for i in positions[prop.name].tolist()]
+            parse = to_float if prop.type[0] == "f" else to_int
+            out[prop.name] = parse(tokens, f"PLY {prop.name}", where).astype(prop.type)
+    return out
+
+
+def _ascii_faces(
+    words: list,
+    first: np.ndarray,
+    length: np.ndarray,
+    lines: np.ndarray,
+    element: _Element,
+    notes: list[str],
+) -> tuple[np.ndarray, np.ndarray]:
+    at_record = lambda k: f"face {k} (line {int(lines[k]) + 1})"  # noqa: E731
+    _, index = _ascii_walk(words, first, length, lines, element, notes=notes)
+    if index is None:  # excluded by _check_elements; kept for type narrowing
+        raise MeshReadError("MC001", "PLY face element has no vertex_indices list")
+    counts, heads = index
+    return counts, _ascii_indices(words, heads, counts, at_record)
+
+
+def _ascii_walk(
+    words: list,
+    first: np.ndarray,
+    length: np.ndarray,
+    lines: np.ndarray,
+    element: _Element,
+    all_scalars: bool = False,
+    notes: list[str] | None = None,
+) -> tuple[dict[str, np.ndarray], tuple[np.ndarray, np.ndarray] | None]:
+    """Walk an element's properties with one cursor per record (vectorised over records).
+
+    Returns the token positions of the kept scalars by name and, for the kept index list, its
+    lengths and the positions of their length tokens. A row that ends before its properties
+    do, a list length that is not a count the row holds, or values left over are MC001,
+    naming the record, its line and the property."""
+    notes = [] if notes is None else notes
+    scalar_ids, index_prop = _wanted(element, all_scalars)
+    cursor = first.copy()
+    end = first + length
+    at_record = lambda k: f"{element.name} {k} (line {int(lines[k]) + 1})"  # noqa: E731
+    positions: dict[str, np.ndarray] = {}
+    index = None
+    for i, prop in enumerate(element.properties):
+        short = cursor >= end
+        if short.any():
+            k = int(np.argmax(short))
+            kind = "a list property" if prop.count_type else "a property"
+            raise MeshReadError(
+                "MC001",
+                f"PLY {at_record(k)}: the header declares {kind} '{prop.name}', the row ends "
+                f"after {int(length[k])} values",
+            )
+        if prop.count_type is None:
+            if i in scalar_ids:
+                positions[prop.name] = cursor
             cursor = cursor + 1
             continue
-        heads = [words[i] for i in np.minimum(cursor, len(words) - 1).tolist()]
-        counts = to_int(heads, "PLY list length", at_record, huge_code="MC001")
-        wrong = (counts < 0) | (cursor >= end) | (counts > end - cursor - 1)
+        heads = [words[j] for j in cursor.tolist()]
+        counts = to_int(heads, f"PLY list length of '{prop.name}'", at_record, huge_code="MC001")
+        room = end - cursor - 1
+        wrong = (counts < 0) | (counts > room)
         if wrong.any():
             k = int(np.argmax(wrong))
             raise MeshReadError(
-                "MC001", f"PLY {at_record(k)}: list length {int(counts[k])} does not match its line"
+                "MC001",
+                f"PLY {at_record(k)}: list '{prop.name}' declares {int(counts[k])} items, the row "
+                f"has {int(room[k])} values after its length",
             )
-        if prop.name in _INDEX_NAMES:
-            flat = _ascii_indices(words, cursor, counts, at_record)
-            sizes = counts
+        if i == index_prop:
+            index = (counts, cursor)
         cursor = cursor + 1 + counts
-    if sizes is None or flat is None:  # excluded by _check_elements; kept for type narrowing
-        raise MeshReadError("MC001", "PLY face element has no vertex_indices list")
-    return sizes, flat
+    extra = cursor != end
+    if extra.any():
+        k = int(np.argmax(extra))
+        said = (
+            f"PLY {at_record(k)}: {int(length[k])} values, the header's properties take "
+            f"{int(cursor[k] - first[k])}"
+        )
+        if element.name == "vertex":
+            raise MeshReadError("MC001", said)
+        # values past a face's declared properties (VCGLIB writes such files) hide nothing
+        # the geometry needs: said as a deviation, as peers read them
+        notes.append(
+            f"{DEVIATION}{said}; the extra values of {int(extra.sum())} "
+            f"{element.name} records are not read"
+        )
+    return positions, index
 
 
 def _ascii_indices(words: list, cursor: np.ndarray, counts: np.ndarray, at_record) -> np.ndarray:

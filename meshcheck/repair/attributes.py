@@ -15,12 +15,10 @@ import re
 
 import numpy as np
 
-from meshcheck.io.ply import SCALAR_TYPES as PLY_SCALAR_TYPES
 from meshcheck.io.text import fan_triangulate, normalise_text, strip_comments
 from meshcheck.mesh import Mesh
 from meshcheck.repair.state import Extras, MeshState
 
-_PLY_TYPES = PLY_SCALAR_TYPES  # the reader's table: one definition of the PLY type names
 _OBJ_STATE = (b"o", b"g", b"usemtl", b"s")
 _OBJ_IGNORED = (b"vt", b"vn", b"v", b"f", b"mtllib", *_OBJ_STATE)
 
@@ -185,97 +183,42 @@ def _obj_index(token: bytes, count: int) -> int:
 # -- PLY ----------------------------------------------------------------------------------------
 
 
-def _ply_header(data: bytes) -> tuple[str, list[tuple[str, int, list[tuple]]], int] | None:
-    end = data.find(b"end_header", 0, 1 << 20)
-    if end < 0:
-        return None
-    body = end + len(b"end_header")
-    for ending in (b"\r\n", b"\n", b"\r"):
-        if data.startswith(ending, body):
-            body += len(ending)
-            break
-    encoding = ""
-    elements: list[tuple[str, int, list[tuple]]] = []
-    for line in data[:end].decode("latin-1").replace("\r", "\n").split("\n")[1:]:
-        words = line.split()
-        if not words:
-            continue
-        if words[0] == "format" and len(words) > 1:
-            encoding = words[1]
-        elif words[0] == "element" and len(words) == 3:
-            elements.append((words[1], int(words[2]), []))
-        elif words[0] == "property" and elements:
-            if len(words) == 5 and words[1] == "list":
-                elements[-1][2].append((words[4], "list", _PLY_TYPES.get(words[2])))
-            elif len(words) == 3 and words[1] in _PLY_TYPES:
-                elements[-1][2].append((words[2], _PLY_TYPES[words[1]], None))
-    return encoding, elements, body
-
-
 def _ply(state: MeshState, data: bytes) -> MeshState:
-    header = _ply_header(data)
-    if header is None:
-        return state
-    encoding, elements, body = header
-    dropped: list[tuple[str, str]] = []
-    for name, count, props in elements:
-        if name == "face":
-            extra = [p[0] for p in props if p[0] not in ("vertex_indices", "vertex_index")]
-            if extra and count:
-                dropped.append((f"PLY face properties {', '.join(extra)}", "not carried"))
-        elif name != "vertex" and count:
-            dropped.append((f"PLY element '{name}'", "only vertices and faces are written"))
-    index = next((i for i, e in enumerate(elements) if e[0] == "vertex"), None)
-    if index is None:
-        return state
-    _, count, props = elements[index]
-    extra = [p for p in props if p[0] not in ("x", "y", "z")]
-    if not extra:
-        return _with(state, extras={"dropped": tuple(dropped)})
-    before = elements[:index]
-    if any(p[1] == "list" for p in props) or any(p[1] == "list" for e in before for p in e[2]):
-        dropped.append(("PLY vertex properties", "list properties before or in the vertices"))
-        return _with(state, extras={"dropped": tuple(dropped)})
-    order = {"binary_little_endian": "<", "binary_big_endian": ">"}.get(encoding)
-    names = [p[0] for p in props]
-    dtype = np.dtype([(n, (order or "<") + p[1]) for n, p in zip(names, props, strict=True)])
+    """PLY vertex properties, read by the reader's own parser: scalars are carried, lists and
+    other elements are named as dropped."""
+    from meshcheck.errors import MeshReadError
+    from meshcheck.io.ply import read_vertex_properties
+
     try:
-        if order:
-            offset = body + sum(e[1] * sum(np.dtype(p[1]).itemsize for p in e[2]) for e in before)
-            records = np.frombuffer(data, dtype=dtype, count=count, offset=offset)
-        else:
-            records = _ply_ascii_records(data[body:], before, count, dtype)
-    except ValueError:
-        records = None
-    if records is None or records.shape[0] != state.n_vertices:
+        found = read_vertex_properties(data)
+    except MeshReadError:
+        return state  # the check already refused the file; nothing to carry
+    dropped: list[tuple[str, str]] = []
+    if found.face_properties:
+        dropped.append((f"PLY face properties {', '.join(found.face_properties)}", "not carried"))
+    for name in found.other_elements:
+        dropped.append((f"PLY element '{name}'", "only vertices and faces are written"))
+    if found.lists:
+        dropped.append(
+            (
+                f"PLY vertex list properties {', '.join(found.lists)}",
+                "the PLY writer carries scalar vertex properties only",
+            )
+        )
+    if not found.scalars:
+        return _with(state, extras={"dropped": tuple(dropped)})
+    count = len(next(iter(found.scalars.values())))
+    if count != state.n_vertices:
         dropped.append(("PLY vertex properties", "vertex records did not line up"))
         return _with(state, extras={"dropped": tuple(dropped)})
-    keep = [p[0] for p in extra]
-    type_of = {p[0]: p[1] for p in props}
-    out_dtype = np.dtype([(name, "<" + type_of[name]) for name in keep])
+    out_dtype = np.dtype(
+        [(name, "<" + column.dtype.str[1:]) for name, column in found.scalars.items()]
+    )
     vertex_data = np.empty(count, dtype=out_dtype)
-    for name in keep:
-        vertex_data[name] = records[name]
-    kept = (f"PLY vertex properties {', '.join(keep)}",)
+    for name, column in found.scalars.items():
+        vertex_data[name] = column
+    kept = (f"PLY vertex properties {', '.join(found.scalars)}",)
     return _with(state, vertex_data=vertex_data, extras={"kept": kept, "dropped": tuple(dropped)})
-
-
-def _ply_ascii_records(body: bytes, before: list, count: int, dtype: np.dtype) -> np.ndarray:
-    text, _ = normalise_text(body, "ply")
-    rows = [line.split() for line in text.split(b"\n")]
-    rows = [r for r in rows if r]
-    skip = sum(e[1] for e in before)
-    rows = rows[skip : skip + count]
-    width = len(dtype.names or ())
-    if len(rows) != count or any(len(r) != width for r in rows):
-        raise ValueError("vertex rows do not match the header")
-    table = np.array(rows, dtype=object).reshape(count, width) if count else None
-    records = np.empty(count, dtype=dtype)
-    for k, name in enumerate(dtype.names or ()):
-        kind = dtype[name].kind
-        column = table[:, k] if table is not None else []
-        records[name] = np.array([float(x) if kind == "f" else int(x) for x in column])
-    return records
 
 
 # -- STL and OFF --------------------------------------------------------------------------------
