@@ -645,6 +645,15 @@ def cases() -> list[Case]:
             "ok",
         ),
         Case(
+            "ply_face_extra_values.ply",
+            "an ASCII PLY whose face rows carry 2 values past their declared properties "
+            "(as VCGLIB writes): read, with a deviation warning",
+            ply_ascii().replace(b"3 0 2 1\n", b"3 0 2 1 9 9\n"),
+            "ok",
+            findings=("MC017",),
+            message=("face 0", "6 values", "take 4"),
+        ),
+        Case(
             "ply_point_cloud_vertex_lists.ply",
             "a binary point cloud: 4 vertices with a texcoords list each and no face element",
             ply_vertex_list_binary([2, 1, 0, 3], with_faces=False),

@@ -726,9 +726,10 @@ def _ascii_walk(
             raise MeshReadError("MC001", said)
         # values past a face's declared properties (VCGLIB writes such files) hide nothing
         # the geometry needs: said as a deviation, as peers read them
+        n = int(extra.sum())
         notes.append(
-            f"{DEVIATION}{said}; the extra values of {int(extra.sum())} "
-            f"{element.name} records are not read"
+            f"{DEVIATION}{said}; the extra values of {n} {element.name} "
+            f"record{'s' if n != 1 else ''} are not read"
         )
     return positions, index
 
