@@ -10,7 +10,6 @@ import os
 import re
 import stat
 import sys
-import tempfile
 
 import click
 
@@ -454,36 +453,15 @@ def _want_color(flag: bool | None, output: str | None) -> bool:
     return sys.stdout.isatty()
 
 
-def _mode_for(path: str) -> int:
-    """An existing file's mode, else the usual 0o666 less the umask (mkstemp's 0o600 is not)."""
-    try:
-        return stat.S_IMODE(os.stat(path).st_mode)
-    except OSError:
-        mask = os.umask(0)
-        os.umask(mask)
-        return 0o666 & ~mask
-
-
 def _write_atomic(path: str, text: str) -> None:
-    """Write through a temporary file in the same folder and a rename: never half a report."""
-    folder = os.path.dirname(os.path.abspath(path))
+    """Write a report or baseline by the rules of `meshcheck.safe_write` (atomic for a file,
+    straight into a device or FIFO, through a symlink); an unwritable target is exit 2."""
+    from meshcheck import safe_write
+
     try:
-        fd, temp = tempfile.mkstemp(prefix=".meshcheck-", dir=folder)
+        safe_write.write(path, text.encode("utf-8"))
     except OSError as error:
-        raise click.UsageError(f"cannot write {path!r}: {error.strerror}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(temp, _mode_for(path))
-        os.replace(temp, path)
-    except BaseException as error:
-        if os.path.exists(temp):
-            os.unlink(temp)
-        if isinstance(error, OSError):
-            raise click.UsageError(f"cannot write {path!r}: {error.strerror}") from None
-        raise
+        raise click.UsageError(f"cannot write {path!r}: {error.strerror or error}") from None
 
 
 @main.command()

@@ -7,7 +7,7 @@ failure becomes an error record with a code, so one bad file never stops a run.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -123,10 +123,27 @@ def check_path(path: str, options: CheckOptions, cache_dir: str | None = None) -
 
     With `cache_dir`, a report for the same bytes, meshcheck version and options is reused.
     """
+    if cache_dir is None:
+        return _guarded(path, options, lambda: _analyse(path, options))
+    return _guarded(path, options, lambda: _cached(path, options, cache_dir))
+
+
+def check_bytes(path: str, data: bytes, options: CheckOptions) -> FileReport:
+    """Analyse `data` as the contents of `path` (its extension picks the reader), without
+    reading or writing any file: `fix` proves the bytes it is about to write this way."""
+    from meshcheck.io import reader_for
+
+    def analyse() -> FileReport:
+        reader_for(path)
+        return _analyse(path, options, data)
+
+    return _guarded(path, options, analyse)
+
+
+def _guarded(path: str, options: CheckOptions, analyse: Callable[[], FileReport]) -> FileReport:
+    """Run one analysis; every failure becomes an error record, never an exception."""
     try:
-        if cache_dir is None:
-            return _analyse(path, options)
-        return _cached(path, options, cache_dir)
+        return analyse()
     except MeshReadError as error:
         return error_report(path, error.code, error.message, options)
     except MemoryError:

@@ -283,7 +283,8 @@ def verify_job(payload: dict[str, Any]) -> dict[str, Any]:
     from meshcheck.io import load
     from meshcheck.weld import weld
 
-    mesh = load(payload["path"], os.path.getsize(payload["path"]))  # read(n) allocates n bytes
+    path = _private_copy(payload["name"], payload["data"])
+    mesh = load(path, len(payload["data"]) + 1)
     welded = weld(mesh.vertices, "exact")
     positions = np.zeros((welded.n_welded, 3))
     positions[welded.remap] = mesh.vertices
@@ -305,11 +306,25 @@ def verify_job(payload: dict[str, Any]) -> dict[str, Any]:
 
         try:
             ms = pymeshlab.MeshSet()
-            ms.load_new_mesh(payload["path"])
+            ms.load_new_mesh(path)
             opinion["pymeshlab"] = _measures(ms)
         except Exception as error:  # an opinion that could not be formed is still an opinion
             opinion["pymeshlab"] = {"error": f"{type(error).__name__}: {error}"}
     return opinion
+
+
+def _private_copy(name: str, data: bytes) -> str:
+    """The bytes to judge, as a file in the job's own folder (the child's working folder).
+
+    An OBJ's `mtllib` lines are dropped from this copy: the engines' loaders open what they
+    name (`../../etc/passwd`, `/dev/zero`), and a second opinion on the geometry needs none."""
+    if name.endswith(".obj"):
+        lines = data.split(b"\n")
+        data = b"\n".join(line for line in lines if not line.lstrip().startswith(b"mtllib"))
+    path = os.path.join(os.getcwd(), os.path.basename(name))
+    with open(path, "wb") as handle:
+        handle.write(data)
+    return path
 
 
 def build_manifold(manifold3d: Any, mesh: Any) -> tuple[Any | None, str]:

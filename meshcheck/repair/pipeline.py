@@ -12,7 +12,6 @@ input is opened for reading only.
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -351,7 +350,7 @@ def _write_and_prove(
 ) -> FixReport:
     from meshcheck.repair import engines, writers
     from meshcheck.repair.proof import diff
-    from meshcheck.runner import check_path
+    from meshcheck.runner import check_bytes
 
     options = request.options
     encoded = writers.encode(state, request.output_format)
@@ -367,22 +366,19 @@ def _write_and_prove(
     )
     suffix = writers.EXTENSIONS[request.output_format]
     target = request.output or (os.path.splitext(request.input)[0] + suffix)
-    scratch = tempfile.TemporaryDirectory(prefix="meshcheck-dry-") if request.dry_run else None
     temp = None
     written = False
     backup_path = None
     verifier = None
     try:
-        folder = scratch.name if scratch else None
-        temp = writers.stage(os.path.splitext(target)[0] + suffix, encoded.data, folder)
-        after = check_path(temp, options.check_options())
-        after = _renamed(after, target)
+        # the proof is of the exact bytes to be written, before anything touches the disk
+        reader_name = os.path.splitext(target)[0] + suffix
+        after = _renamed(check_bytes(reader_name, encoded.data, options.check_options()), target)
         proof = diff(before, after)
         if options.verify and after.status == "ok" and after.stats and after.stats["faces"]:
+            payload = {"data": encoded.data, "name": "written" + suffix}
             try:
-                verifier = engines.run_job(
-                    "verifier", engines.VERIFY_JOB, {"path": temp}, options.limits
-                )
+                verifier = engines.run_job("verifier", engines.VERIFY_JOB, payload, options.limits)
             except EngineError as error:
                 # a second opinion that could not be formed is reported, never the repair's fate
                 verifier = {"error": {"code": error.code, "message": error.message}}
@@ -392,6 +388,7 @@ def _write_and_prove(
             if request.in_place and request.backup:
                 backup_path = request.input + ".orig"
                 writers.backup(request.input, backup_path)
+            temp = writers.stage(target, encoded.data)
             writers.install(temp, target)
             temp = None
             written = True
@@ -400,8 +397,6 @@ def _write_and_prove(
         return error_report(request, "MC021", f"could not write {where}: {error.strerror}", steps)
     finally:
         writers.discard(temp)
-        if scratch:
-            scratch.cleanup()
     verdict = _verdict(request, proof, failing, blocked, written, target)
     return FixReport(
         input=request.input,

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import os
 import struct
-import tempfile
 from dataclasses import dataclass
 
 import numpy as np
 
+from meshcheck import safe_write
 from meshcheck._version import __version__
 from meshcheck.repair.state import MeshState
 
@@ -296,61 +296,26 @@ def _off(state: MeshState, sizes, flat) -> tuple[bytes, list[str]]:
 # -- atomic files ----------------------------------------------------------------------------------
 
 
-def stage(target: str, data: bytes, folder: str | None = None) -> str:
-    """Write `data` to a new temporary file (fsynced) beside `target`; return its path."""
-    suffix = os.path.splitext(target)[1]
-    folder = folder or os.path.dirname(os.path.abspath(target))
-    fd, temp = tempfile.mkstemp(prefix=".meshcheck-fix-", suffix=suffix, dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-    except BaseException:
-        discard(temp)
-        raise
-    return temp
+def stage(target: str, data: bytes) -> str:
+    """Write `data` to a fsynced temporary file beside `target`'s real target (a name without
+    a mesh extension, so a folder scan never takes it for a mesh); return its path."""
+    return safe_write.stage(target, data)
 
 
 def install(temp: str, target: str) -> None:
-    """Rename the staged file over `target` (keeping an existing target's permissions)."""
-    try:
-        mode = os.stat(target).st_mode & 0o7777
-    except FileNotFoundError:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    os.chmod(temp, mode)
-    os.replace(temp, target)
-    _fsync_folder(os.path.dirname(os.path.abspath(target)))
+    """Put the staged file in place of `target` (a symlink's real target; mode and, where the
+    process may, owner and group kept)."""
+    safe_write.install(temp, target)
 
 
 def discard(temp: str | None) -> None:
     """Remove a staged file if it is still there."""
-    if temp and os.path.exists(temp):
-        os.unlink(temp)
+    safe_write.discard(temp)
 
 
 def backup(path: str, backup_path: str) -> None:
     """Copy `path` to `backup_path` atomically and durably (before an in-place write)."""
     with open(path, "rb") as handle:
         data = handle.read()
-    temp = stage(backup_path, data)
-    try:
-        install(temp, backup_path)
-    finally:
-        discard(temp)
-    os.chmod(backup_path, os.stat(path).st_mode & 0o7777)
-
-
-def _fsync_folder(folder: str) -> None:
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+    safe_write.write(backup_path, data)
+    os.chmod(os.path.realpath(backup_path), os.stat(path).st_mode & 0o7777)

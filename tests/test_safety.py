@@ -1,0 +1,156 @@
+"""What meshcheck writes, opens and leaves behind (the adversarial review's findings).
+
+Reports, baselines and repaired meshes never replace a device, a FIFO or a symlink; a
+repair's staged file never looks like a mesh and never outlives the run; the engines never
+open what an OBJ's `mtllib` names; an in-place repair keeps the file's owner.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import stat
+import threading
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from meshcheck import safe_write
+from meshcheck.cli import main
+from meshcheck.repair import engines
+from meshcheck.repair.command import fix
+from tests.conftest import FIXTURES
+
+REPAIR = FIXTURES / "repair"
+
+
+def check(*args: str) -> tuple[int, str]:
+    result = CliRunner().invoke(main, ["check", "--no-cache", *args])
+    return result.exit_code, result.output
+
+
+def char_device(path: Path) -> Path:
+    """A null device node of our own (mknod needs root; skip otherwise)."""
+    try:
+        os.mknod(path, stat.S_IFCHR | 0o600, os.makedev(1, 3))
+    except PermissionError:
+        pytest.skip("mknod needs root")
+    os.chmod(path, 0o600)
+    return path
+
+
+@pytest.mark.parametrize("option", ["-o", "--write-baseline"])
+def test_a_device_target_is_written_to_and_stays_a_device(tmp_path: Path, option: str) -> None:
+    device = char_device(tmp_path / "null")
+    code, _ = check(option, str(device), str(FIXTURES / "torus.obj"))
+    assert code == 0
+    mode = os.lstat(device).st_mode
+    assert stat.S_ISCHR(mode) and stat.S_IMODE(mode) == 0o600
+    assert [p.name for p in tmp_path.iterdir()] == ["null"]  # no temporary file left
+
+
+def test_a_fifo_target_gets_the_report_and_stays_a_fifo(tmp_path: Path) -> None:
+    fifo = tmp_path / "report.fifo"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    code, _ = check("--format", "json", "-o", str(fifo), str(FIXTURES / "torus.obj"))
+    reader.join(30)
+    assert code == 0 and stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    assert json.loads(got[0])["files"][0]["status"] == "ok"
+
+
+def test_a_symlink_target_is_written_through(tmp_path: Path) -> None:
+    real = tmp_path / "real.json"
+    real.write_text("old")
+    link = tmp_path / "link.json"
+    link.symlink_to(real)
+    code, _ = check("--format", "json", "-o", str(link), str(FIXTURES / "torus.obj"))
+    assert code == 0 and link.is_symlink() and os.readlink(link) == str(real)
+    assert json.loads(real.read_text())["files"][0]["status"] == "ok"
+
+
+def test_a_folder_target_is_a_usage_error(tmp_path: Path) -> None:
+    code, out = check("-o", str(tmp_path), str(FIXTURES / "torus.obj"))
+    assert code == 2 and "is a directory" in out
+
+
+def test_the_staged_name_is_not_a_mesh_name(tmp_path: Path) -> None:
+    temp = safe_write.stage(str(tmp_path / "part.stl"), b"x")
+    assert temp.endswith(safe_write.PARTIAL_SUFFIX) and ".stl" not in os.path.basename(temp)
+    safe_write.discard(temp)
+    assert not list(tmp_path.iterdir())
+
+
+def run_fix(*args: str) -> tuple[int, dict]:
+    result = CliRunner().invoke(fix, [*args, "--format", "json"], catch_exceptions=False)
+    return result.exit_code, json.loads(result.output)
+
+
+def test_fix_writes_through_a_symlinked_out(tmp_path: Path) -> None:
+    real = tmp_path / "real.ply"
+    real.write_bytes(b"old")
+    link = tmp_path / "out.ply"
+    link.symlink_to(real)
+    code, report = run_fix(str(REPAIR / "flipped_face.ply"), "-o", str(link), "--force")
+    assert code == 0 and report["written"]
+    assert link.is_symlink() and real.read_bytes().startswith(b"ply")
+
+
+def test_fix_in_place_on_a_symlink_repairs_the_target(tmp_path: Path) -> None:
+    real = tmp_path / "real.ply"
+    shutil.copy(REPAIR / "flipped_face.ply", real)
+    link = tmp_path / "part.ply"
+    link.symlink_to(real)
+    code, report = run_fix(str(link), "--in-place", "--no-verify")
+    assert code == 0 and report["proof"]["fixed"] == ["MC402"]
+    assert link.is_symlink()
+    code, out = check("--format", "json", str(real))
+    assert code == 0 and json.loads(out)["files"][0]["findings"] == []
+
+
+def test_fix_leaves_nothing_behind_when_the_write_fails(tmp_path: Path, monkeypatch) -> None:
+    def refuse(temp: str, target: str) -> None:
+        raise OSError(28, "No space left on device", target)
+
+    monkeypatch.setattr(safe_write, "install", refuse)
+    out = tmp_path / "out.ply"
+    code, report = run_fix(str(REPAIR / "flipped_face.ply"), "-o", str(out), "--no-verify")
+    assert code == 1 and report["error"]["code"] == "MC021"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_fix_keeps_the_owner_of_a_file_repaired_in_place(tmp_path: Path) -> None:
+    if os.getuid() != 0:
+        pytest.skip("chown to another user needs root")
+    mesh = tmp_path / "part.ply"
+    shutil.copy(REPAIR / "flipped_face.ply", mesh)
+    os.chown(mesh, 12345, 23456)
+    code, _ = run_fix(str(mesh), "--in-place", "--no-verify")
+    assert code == 0
+    owner = os.stat(mesh)
+    assert (owner.st_uid, owner.st_gid) == (12345, 23456)
+
+
+def test_the_engines_copy_of_an_obj_names_no_material_file(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    data = b"mtllib ../../../../etc/passwd\n  mtllib /dev/zero\nv 0 0 0\nusemtl a\nf 1 1 1\n"
+    path = engines._private_copy("written.obj", data)
+    assert Path(path).parent == tmp_path
+    assert Path(path).read_bytes() == b"v 0 0 0\nusemtl a\nf 1 1 1\n"
+
+
+def test_fix_of_an_obj_naming_dev_zero_gets_its_second_opinions(tmp_path: Path) -> None:
+    mesh = tmp_path / "part.obj"
+    text = (
+        (REPAIR / "textured_flipped.obj").read_text().replace("mtllib cube.mtl", "mtllib /dev/zero")
+    )
+    mesh.write_text(text)
+    code, report = run_fix(str(mesh), "-o", str(tmp_path / "out.obj"), "--engine-timeout", "60")
+    assert code == 0 and report["written"]
+    assert "error" not in report["verifier"]
+    assert report["verifier"]["pymeshlab"]["faces_number"] == 12
+    assert "mtllib /dev/zero" in (tmp_path / "out.obj").read_text()  # the user's file keeps it
