@@ -23,11 +23,13 @@ from meshcheck.options import CheckOptions
 
 
 class Interrupted(Exception):
-    """Ctrl-C during a batch: the workers are stopped; `reports` holds what had finished."""
+    """Ctrl-C (or SIGTERM/SIGHUP: `signum`) during a batch: the workers are stopped;
+    `reports` holds what had finished."""
 
-    def __init__(self, reports: list[Any]) -> None:
+    def __init__(self, reports: list[Any], signum: int = signal.SIGINT) -> None:
         super().__init__("interrupted")
         self.reports = reports
+        self.signum = signum
 
 
 @dataclass
@@ -38,9 +40,25 @@ class _Worker:
     started: float = 0.0
 
 
-def _worker_main(conn: Connection, memory_limit: int, cache_dir: str | None) -> None:
+def _worker_main(
+    conn: Connection,
+    memory_limit: int,
+    cache_dir: str | None,
+    supervisor: int,
+    not_ours: Sequence[Connection] = (),
+) -> None:
     """Worker loop: receive (index, path, options), send (index, report dict)."""
+    from meshcheck.lifetime import die_with_parent
+
+    # the supervisor's ends of this and every other worker's pipe came with the fork: close
+    # them, so a supervisor that dies leaves this worker reading EOF; and die with it anyway
+    for other in not_ours:
+        with contextlib.suppress(OSError):
+            other.close()
+    die_with_parent(supervisor)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the supervisor handles Ctrl-C
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
     # a worker analyses one file at a time on one core: BLAS thread pools of libraries loaded
     # later (scipy, via numba) would only cost memory, and under --max-memory fail noisily
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -91,7 +109,9 @@ def run_batch(
 
     def spawn() -> _Worker:
         parent, child = ctx.Pipe()
-        process = ctx.Process(target=_worker_main, args=(child, memory_limit, cache_dir))
+        not_ours = [parent, *(w.conn for w in workers)]
+        args = (child, memory_limit, cache_dir, os.getpid(), not_ours)
+        process = ctx.Process(target=_worker_main, args=args)
         process.daemon = True
         process.start()
         child.close()
@@ -155,8 +175,9 @@ def run_batch(
                     message = f"timed out after {timeout:g} s (the worker was stopped)"
                     finish(index, error_report(path, "MC010", message))
                     replace_worker(worker)
-    except KeyboardInterrupt:
-        raise Interrupted([r for r in results if r is not None]) from None
+    except KeyboardInterrupt as stop:
+        done = [r for r in results if r is not None]
+        raise Interrupted(done, getattr(stop, "signum", signal.SIGINT)) from None
     finally:
         for worker in workers:
             with contextlib.suppress(OSError, ValueError):

@@ -301,14 +301,17 @@ def check(
             ),
         )
     except KeyboardInterrupt as stop:
+        from meshcheck.lifetime import exit_status, signal_name
+
         done = getattr(stop, "reports", [])
         partial = summarize(done, options.fail_severity)
         click.echo(
-            f"\nmeshcheck: interrupted; workers stopped. {partial['files']} of {len(files)} "
-            f"files done: {partial['failing']} failing, {partial['errors']} unreadable",
+            f"\nmeshcheck: {signal_name(stop)}; workers stopped. {partial['files']} of "
+            f"{len(files)} files done: {partial['failing']} failing, {partial['errors']} "
+            "unreadable",
             err=True,
         )
-        sys.exit(130)
+        sys.exit(exit_status(stop))
 
     if write_baseline:
         _write_atomic(write_baseline, baseline_module.dump(reports))
@@ -376,7 +379,15 @@ class _JsonlStream:
         click.echo(summary_line(summary), nl=False)
 
 
-def _run(
+def _run(*args, **kwargs):
+    """`_run_files` with SIGTERM and SIGHUP stopping the run as Ctrl-C does."""
+    from meshcheck.lifetime import terminate_as_interrupt
+
+    with terminate_as_interrupt():
+        return _run_files(*args, **kwargs)
+
+
+def _run_files(
     files,
     options,
     config,
@@ -397,10 +408,15 @@ def _run(
 
     options_for = lambda path: config.options_for(path, options, cli_fixed)  # noqa: E731
     if scheduler:
-        from meshcheck.executors import ExecutorError, run_dask
+        from meshcheck.executors import ClusterError, ExecutorError, run_dask
 
         try:
-            reports = run_dask(files, options_for, scheduler, timeout, cache_dir)
+            reports = run_dask(
+                files, options_for, scheduler, timeout or 60.0, cache_dir, memory_limit=max_memory
+            )
+        except ClusterError as error:  # the cluster failed, not the meshes: one line, exit 3
+            click.echo(f"meshcheck: {_printable(str(error))}", err=True)
+            sys.exit(int(ExitCode.INTERNAL))
         except ExecutorError as error:
             raise click.UsageError(str(error)) from None
         for index, report in enumerate(reports):
@@ -429,6 +445,7 @@ def _run(
     except Interrupted as stop:
         interrupt = KeyboardInterrupt()
         interrupt.reports = stop.reports  # type: ignore[attr-defined]
+        interrupt.signum = stop.signum  # type: ignore[attr-defined]
         raise interrupt from None
     finally:
         if bar:

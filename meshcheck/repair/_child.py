@@ -37,6 +37,10 @@ def _limit(memory: int, seconds: float) -> None:
 def main(payload_path: str, result_path: str) -> int:
     with open(payload_path, "rb") as handle:
         job = pickle.load(handle)
+    if "parent" in job:
+        from meshcheck.lifetime import die_with_parent
+
+        die_with_parent(int(job["parent"]))  # a killed `fix` takes its engine with it
     _limit(job["memory"], job["timeout"])
     for entry in reversed(job.get("sys_path", [])):
         if entry not in sys.path:

@@ -186,8 +186,14 @@ def fix(
         in_place=in_place,
         backup=not no_backup,
     )
+    from meshcheck.lifetime import exit_status, signal_name, terminate_as_interrupt
+
     try:
-        report = run_fix(request)
+        with terminate_as_interrupt():
+            report = run_fix(request)
+    except KeyboardInterrupt as stop:  # Ctrl-C, SIGTERM, SIGHUP: engines stopped, temp removed
+        click.echo(f"meshcheck fix: {signal_name(stop)}; nothing written", err=True)
+        sys.exit(exit_status(stop))
     except Exception as error:  # a bug in meshcheck: a record with MC090, exit 3
         from meshcheck.repair.pipeline import error_report
 

@@ -57,7 +57,10 @@ def run_job(engine: str, target: str, payload: dict[str, Any], limits: Limits) -
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
     env.setdefault("QT_QPA_PLATFORM", "offscreen")
-    with tempfile.TemporaryDirectory(prefix="meshcheck-engine-") as folder:
+    _sweep_orphaned_folders()
+    with tempfile.TemporaryDirectory(prefix=_FOLDER_PREFIX) as folder:
+        with open(os.path.join(folder, _OWNER), "w") as owner:
+            owner.write(str(os.getpid()))
         job_path = os.path.join(folder, "job.pickle")
         result_path = os.path.join(folder, "result.pickle")
         log_path = os.path.join(folder, "log.txt")
@@ -67,6 +70,7 @@ def run_job(engine: str, target: str, payload: dict[str, Any], limits: Limits) -
             "memory": int(limits.memory),
             "timeout": float(limits.timeout),
             "sys_path": [os.path.abspath(p) for p in sys.path if p],
+            "parent": os.getpid(),
         }
         with open(job_path, "wb") as handle:
             pickle.dump(job, handle, protocol=pickle.HIGHEST_PROTOCOL)
@@ -101,6 +105,38 @@ def run_job(engine: str, target: str, payload: dict[str, Any], limits: Limits) -
     if "error" in outcome:
         raise EngineError("MC021", f"{engine} failed: {outcome['error']}")
     return outcome["result"]
+
+
+_FOLDER_PREFIX = "meshcheck-engine-"
+_OWNER = "owner.pid"
+
+
+def _sweep_orphaned_folders() -> None:
+    """Remove job folders whose owner process is gone (a `fix` killed with SIGKILL cannot
+    clean up after itself; its child dies with it, and the next run removes the folder)."""
+    import glob
+    import shutil
+
+    for folder in glob.glob(os.path.join(tempfile.gettempdir(), _FOLDER_PREFIX + "*")):
+        try:
+            with open(os.path.join(folder, _OWNER)) as handle:
+                owner = int(handle.read().strip())
+            if os.stat(folder).st_uid != os.getuid():
+                continue
+        except (OSError, ValueError):
+            continue
+        if not _alive(owner):
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _death(engine: str, status: int, limits: Limits) -> str:
