@@ -208,16 +208,14 @@ def check(
     scheduler,
 ) -> None:
     """Check mesh files (folders stand for the mesh files under them)."""
-    from meshcheck.config import ConfigError, find_config, load_config
+    from meshcheck.config import ConfigError, ConfigSet
     from meshcheck.options import CheckOptions
 
     try:
-        config = load_config(None if isolated else (config_path or find_config()))
+        config = ConfigSet.choose(list(paths), config_path, isolated)
     except ConfigError as error:
         raise click.UsageError(str(error)) from None
-    conf = config.values
-    if weld_tolerance is None and not no_weld:
-        weld_tolerance = conf.get("weld-tolerance")
+    conf = config.primary.values
     if no_weld and weld_tolerance is not None:
         raise click.UsageError("--no-weld and --weld-tolerance contradict each other")
     if weld_tolerance is not None and not weld_tolerance > 0:
@@ -226,21 +224,30 @@ def check(
         mode = os.stat(path).st_mode
         if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
             raise click.UsageError(f"{path!r} is not a regular file or folder")
-    options = CheckOptions(
-        weld="none" if no_weld else ("tolerance" if weld_tolerance else "exact"),
-        weld_tolerance=weld_tolerance or 0.0,
-        select=_codes(select, "--select") or conf.get("select", ()),
-        ignore=_codes(ignore, "--ignore") or conf.get("ignore", ()),
-        fail_on=fail_on or conf.get("fail-on", "error"),
-        expect_genus=expect_genus,
-        expect_components=expect_components,
-        allow_open=conf.get("allow-open", False) if allow_open is None else allow_open,
-        timings=timings,
-        max_file_size=max_file_size,
-        max_faces=max_faces,
-        high_degree=high_degree,
-        crack_tolerance=crack_tolerance,
-    )
+
+    def options_from(values: dict) -> CheckOptions:
+        """A config's values under the command line's flags (which always win)."""
+        tolerance = weld_tolerance
+        if tolerance is None and not no_weld:
+            tolerance = values.get("weld-tolerance")
+        return CheckOptions(
+            weld="none" if no_weld else ("tolerance" if tolerance else "exact"),
+            weld_tolerance=tolerance or 0.0,
+            select=_codes(select, "--select") or values.get("select", ()),
+            ignore=_codes(ignore, "--ignore") or values.get("ignore", ()),
+            fail_on=fail_on or conf.get("fail-on", "error"),  # a run setting: the primary's
+            expect_genus=expect_genus,
+            expect_components=expect_components,
+            allow_open=values.get("allow-open", False) if allow_open is None else allow_open,
+            timings=timings,
+            max_file_size=max_file_size,
+            max_faces=max_faces,
+            high_degree=high_degree,
+            crack_tolerance=crack_tolerance,
+        )
+
+    options = options_from(conf)
+    config.rebase = options_from
     from meshcheck.discover import Selection, discover
 
     selection = Selection(
@@ -259,6 +266,13 @@ def check(
     )
     if not files:
         click.echo("meshcheck: warning: no mesh files (.stl .obj .ply .off) found", err=True)
+    try:
+        for path in files:  # every file's own config, read before any work starts
+            config.for_file(path)
+    except ConfigError as error:
+        raise click.UsageError(str(error)) from None
+    if output and write_baseline and os.path.abspath(output) == os.path.abspath(write_baseline):
+        raise click.UsageError("-o and --write-baseline name the same file; one would be lost")
     _refuse_writing_over_inputs([t for t in (output, write_baseline) if t], files)
     if timings:
         cache_dir, no_cache = None, True  # a cached report has no timings to show
@@ -322,7 +336,8 @@ def check(
     if stream:
         stream.finish(summary)
         sys.exit(int(exit_code(reports, options, exit_zero)))
-    text = formatter(fmt)(reports, options, summary, color=use_color, quiet=quiet)
+    configs = config.used
+    text = formatter(fmt)(reports, options, summary, color=use_color, quiet=quiet, configs=configs)
     if output:
         _write_atomic(output, text)
     else:

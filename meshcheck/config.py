@@ -1,8 +1,10 @@
 """The repository's config: `[tool.meshcheck]` in pyproject.toml, or meshcheck.toml.
 
-Found from the current folder upward (meshcheck.toml wins over pyproject.toml in the same
-folder); command-line flags override it. Validation is strict: an unknown key or a bad value is
-a ConfigError naming the key and the file, which the CLI turns into exit code 2.
+Each file is governed by the config nearest to it, found from the file's folder upward
+(meshcheck.toml wins over pyproject.toml in the same folder), never by the folder meshcheck
+runs in; `--config FILE` names one for every file; command-line flags override it. Validation
+is strict: an unknown key or a bad value is a ConfigError naming the key and the file, which
+the CLI turns into exit code 2.
 """
 
 from __future__ import annotations
@@ -63,6 +65,66 @@ class Config:
                     changes["allow_open"] = False
                 options = replace(options, **{k: v for k, v in changes.items() if k not in fixed})
         return options
+
+
+class ConfigSet:
+    """The config that governs each file: the closest one to the file, as ruff finds it.
+
+    With `--config FILE` (or `--isolated`, no config) one config governs every file. Otherwise
+    each file's folder is searched upward for its nearest config, so the answer for a file
+    never depends on the folder meshcheck was started from. `primary` (the nearest config of
+    the first path given) also supplies the run settings: jobs, timeout, fail-on, include and
+    exclude. `rebase(values)` turns another config's values into that config's base options
+    (the command line still wins); the CLI sets it.
+    """
+
+    def __init__(self, primary: Config, fixed: bool) -> None:
+        self.primary = primary
+        self._fixed = fixed
+        self._by_folder: dict[str, Config] = {}
+        self._loaded: dict[str | None, Config] = {primary.path: primary}
+        self._bases: dict[str | None, CheckOptions] = {}
+        self.rebase: Any = None
+
+    @classmethod
+    def choose(cls, paths: list[str], explicit: str | None, isolated: bool) -> ConfigSet:
+        if isolated:
+            return cls(Config(), fixed=True)
+        if explicit:
+            return cls(load_config(explicit), fixed=True)
+        first = os.path.abspath(paths[0]) if paths else os.getcwd()
+        start = first if os.path.isdir(first) else os.path.dirname(first)
+        return cls(load_config(find_config(start)), fixed=False)
+
+    def for_file(self, path: str) -> Config:
+        """The config governing `path` (ConfigError if the nearest one is invalid)."""
+        if self._fixed:
+            return self.primary
+        folder = os.path.dirname(os.path.abspath(path))
+        found = self._by_folder.get(folder)
+        if found is None:
+            where = find_config(folder)
+            found = self._loaded.get(where)
+            if found is None:
+                found = self._loaded[where] = load_config(where)
+            self._by_folder[folder] = found
+        return found
+
+    @property
+    def used(self) -> tuple[str, ...]:
+        """Every config file that governed a file so far (the primary first)."""
+        paths = [self.primary.path, *(c.path for c in self._by_folder.values())]
+        return tuple(dict.fromkeys(p for p in paths if p))
+
+    def options_for(
+        self, path: str, base: CheckOptions, fixed: frozenset[str] = frozenset()
+    ) -> CheckOptions:
+        config = self.for_file(path)
+        if config.path != self.primary.path and self.rebase is not None:
+            if config.path not in self._bases:
+                self._bases[config.path] = self.rebase(config.values)
+            base = self._bases[config.path]
+        return config.options_for(path, base, fixed)
 
 
 def _matches(pattern: str, rel: str) -> bool:

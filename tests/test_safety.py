@@ -154,3 +154,41 @@ def test_fix_of_an_obj_naming_dev_zero_gets_its_second_opinions(tmp_path: Path) 
     assert "error" not in report["verifier"]
     assert report["verifier"]["pymeshlab"]["faces_number"] == 12
     assert "mtllib /dev/zero" in (tmp_path / "out.obj").read_text()  # the user's file keeps it
+
+
+def test_the_config_is_found_from_the_files_not_the_working_folder(tmp_path, monkeypatch) -> None:
+    project = tmp_path / "project"
+    (project / "parts").mkdir(parents=True)
+    shutil.copy(FIXTURES / "open_box.obj", project / "parts" / "box.obj")
+    (project / "pyproject.toml").write_text('[tool.meshcheck]\nignore = ["MC1", "MC2"]\n')
+    answers = {}
+    for cwd in (project, tmp_path, Path("/")):
+        monkeypatch.chdir(cwd)
+        code, out = check("--format", "json", str(project / "parts" / "box.obj"))
+        report = json.loads(out)
+        answers[str(cwd)] = (code, report["config"], report["summary"]["clean"])
+    assert set(answers.values()) == {(0, str(project / "pyproject.toml"), 1)}, answers
+
+
+def test_each_file_follows_its_nearest_config(tmp_path, monkeypatch) -> None:
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+        shutil.copy(FIXTURES / "open_box.obj", tmp_path / name / "box.obj")
+    (tmp_path / "meshcheck.toml").write_text("")
+    (tmp_path / "b" / "meshcheck.toml").write_text('ignore = ["MC1", "MC2"]\n')
+    monkeypatch.chdir("/")
+    code, out = check("--format", "json", str(tmp_path))
+    report = json.loads(out)
+    by_file = {Path(f["path"]).parent.name: f["findings"] for f in report["files"]}
+    assert by_file["b"] == [] and {f["code"] for f in by_file["a"]} == {"MC101", "MC201"}
+    assert report["config"] == str(tmp_path / "meshcheck.toml")
+    assert report["other_configs"] == [str(tmp_path / "b" / "meshcheck.toml")]
+    assert code == 1
+    code, text = check(str(tmp_path))
+    assert f"config: {tmp_path / 'meshcheck.toml'}, {tmp_path / 'b' / 'meshcheck.toml'}" in text
+
+
+def test_report_and_baseline_on_one_path_is_a_usage_error(tmp_path: Path) -> None:
+    target = str(tmp_path / "x.json")
+    code, out = check("-o", target, "--write-baseline", target, str(FIXTURES / "torus.obj"))
+    assert code == 2 and "name the same file" in out

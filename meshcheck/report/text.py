@@ -57,6 +57,7 @@ def render(
     *,
     color: bool = False,
     quiet: bool = False,
+    configs: Sequence[str] = (),
     **_: Any,
 ) -> str:
     lines: list[str] = []
@@ -91,6 +92,8 @@ def render(
     if len(reports) > 1:
         lines.extend(_summary_table(reports, summary))
     lines.append(_summary_line(summary, options))
+    if configs:
+        lines.append(f"config: {', '.join(printable(c) for c in configs)}")
     return "\n".join(lines) + "\n"
 
 
