@@ -26,19 +26,29 @@ runs:
     - uses: actions/setup-python@v5
       with:
         python-version: "3.12"
+    # Inputs reach the shell only through environment variables, split into words by `read`
+    # (no globbing, no command substitution): a PR title or branch name fed to an input is
+    # data, never code (GitHub's hardening guidance for `run:` scripts).
     - name: Install meshcheck
       shell: bash
+      env:
+        MESHCHECK_VERSION: ${{ inputs.version }}
       run: |
-        if [ -n "${{ inputs.version }}" ]; then spec="meshcheck-cli==${{ inputs.version }}"; else spec="meshcheck-cli"; fi
-        python -m pip install --quiet "$spec"
+        if [ -n "$MESHCHECK_VERSION" ]; then spec="meshcheck-cli==$MESHCHECK_VERSION"; else spec="meshcheck-cli"; fi
+        python -m pip install --quiet -- "$spec"
     - name: Run meshcheck
       id: run
       shell: bash
+      env:
+        MESHCHECK_PATHS: ${{ inputs.paths }}
+        MESHCHECK_ARGS: ${{ inputs.args }}
       run: |
-        set +e
-        meshcheck check ${{ inputs.paths }} ${{ inputs.args }} --format sarif -o meshcheck.sarif
+        set +e -f
+        read -r -a paths <<< "$MESHCHECK_PATHS"
+        read -r -a args <<< "$MESHCHECK_ARGS"
+        meshcheck check "${args[@]}" --format sarif -o meshcheck.sarif -- "${paths[@]}"
         status=$?
-        meshcheck check ${{ inputs.paths }} ${{ inputs.args }} --format github || true
+        meshcheck check "${args[@]}" --format github -- "${paths[@]}" || true
         echo "status=$status" >> "$GITHUB_OUTPUT"
     - name: Upload SARIF
       if: ${{ inputs.upload-sarif == 'true' && always() }}
@@ -48,4 +58,6 @@ runs:
         category: meshcheck
     - name: Fail on findings
       shell: bash
-      run: exit ${{ steps.run.outputs.status }}
+      env:
+        MESHCHECK_STATUS: ${{ steps.run.outputs.status }}
+      run: exit "${MESHCHECK_STATUS:-3}"

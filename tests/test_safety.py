@@ -11,6 +11,7 @@ import json
 import os
 import shutil
 import stat
+import subprocess
 import threading
 from pathlib import Path
 
@@ -192,3 +193,38 @@ def test_report_and_baseline_on_one_path_is_a_usage_error(tmp_path: Path) -> Non
     target = str(tmp_path / "x.json")
     code, out = check("-o", target, "--write-baseline", target, str(FIXTURES / "torus.obj"))
     assert code == 2 and "name the same file" in out
+
+
+def _action_steps() -> list[dict]:
+    yaml = pytest.importorskip("yaml")
+    return yaml.safe_load((FIXTURES.parent / "action.yml").read_text())["runs"]["steps"]
+
+
+def test_the_action_pastes_no_expression_into_a_shell_script() -> None:
+    scripts = [step["run"] for step in _action_steps() if "run" in step]
+    assert len(scripts) == 3
+    assert not [s for s in scripts if "${{" in s]
+
+
+def test_the_action_passes_hostile_inputs_as_words(tmp_path: Path) -> None:
+    step = next(s for s in _action_steps() if s.get("id") == "run")
+    fake = tmp_path / "bin" / "meshcheck"
+    fake.parent.mkdir()
+    fake.write_text('#!/bin/sh\nfor a in "$@"; do printf "<%s>" "$a"; done; echo\n')
+    fake.chmod(0o755)
+    env = {
+        "PATH": f"{fake.parent}:/usr/bin:/bin",
+        "GITHUB_OUTPUT": str(tmp_path / "out"),
+        "MESHCHECK_PATHS": "a.stl $(touch pwned) `touch pwned2` *",
+        "MESHCHECK_ARGS": '--fail-on warning ";touch pwned3"',
+    }
+    result = subprocess.run(
+        ["bash", "-c", step["run"]], cwd=tmp_path, env=env, capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stderr
+    assert not list(tmp_path.glob("pwned*"))
+    first = result.stdout.splitlines()[0]
+    assert first == (
+        '<check><--fail-on><warning><";touch><pwned3"><--format><sarif><-o><meshcheck.sarif><-->'
+        "<a.stl><$(touch><pwned)><`touch><pwned2`><*>"
+    )
