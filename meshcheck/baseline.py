@@ -43,11 +43,17 @@ def dump(reports: Sequence[Any]) -> str:
     )
 
 
+MAX_BASELINE_BYTES = 256 << 20
+
+
 def load(path: str) -> dict[str, dict[str, int]]:
+    from meshcheck.config import SmallFileError, read_small_file
+
     try:
-        with open(path, encoding="utf-8") as handle:
-            data = json.load(handle)
-    except (OSError, ValueError) as error:
+        data = json.loads(read_small_file(path, MAX_BASELINE_BYTES).decode("utf-8"))
+    except SmallFileError as error:
+        raise BaselineError(f"cannot read baseline: {error}") from None
+    except ValueError as error:
         raise BaselineError(f"{path}: cannot read baseline: {error}") from None
     if (
         not isinstance(data, dict)

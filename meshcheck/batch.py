@@ -200,6 +200,16 @@ def _death(exitcode: int | None) -> str:
     return f"the worker analysing this file exited unexpectedly (status {exitcode})"
 
 
+def memory_share(workers: int) -> int:
+    """The default address-space limit of one worker: 80 % of physical memory shared by the
+    workers, but never below 512 MiB (0, no limit, where the memory size is unknown)."""
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 0
+    return max(512 << 20, int(total * 0.8) // max(1, workers))
+
+
 def default_jobs() -> int:
     try:
         return max(1, len(os.sched_getaffinity(0)))

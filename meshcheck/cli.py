@@ -36,6 +36,27 @@ class ByteSize(click.ParamType):
         return int(float(match.group(1)) * _UNITS[unit])
 
 
+#: Below this a worker cannot even import numpy (measured: 64 MiB fails, 128 MiB starts).
+MIN_WORKER_MEMORY = 256 << 20
+
+
+def _memory_limit(value: str, workers: int) -> int:
+    """--max-memory in bytes: "auto" shares 80 % of RAM among the workers, 0 is no limit, and
+    a limit no worker could start under is a usage error (it would turn every file into MC090)."""
+    from meshcheck.batch import memory_share
+
+    if str(value).strip().lower() == "auto":
+        return memory_share(workers)
+    size = ByteSize().convert(value, None, None)
+    if size and size < MIN_WORKER_MEMORY:
+        raise click.BadParameter(
+            f"{value!r} is below the {MIN_WORKER_MEMORY >> 20} MiB a worker needs to start "
+            "(0: no limit)",
+            param_hint="--max-memory",
+        )
+    return size
+
+
 def _codes(values: tuple[str, ...], option: str) -> tuple[str, ...]:
     from meshcheck.checks import ALL, nearest
 
@@ -129,9 +150,15 @@ def main() -> None:
 )
 @click.option(
     "--max-memory",
-    type=ByteSize(),
-    default="0",
-    help="Address-space limit per worker, e.g. 8GiB (0: none).",
+    type=str,
+    default="auto",
+    help="Address-space limit per worker, e.g. 8GiB; auto: 80% of RAM shared by the workers "
+    "(at least 512MiB); 0: none.",
+)
+@click.option(
+    "--force-jobs",
+    is_flag=True,
+    help="Allow -j above the CPU count (otherwise capped at it).",
 )
 @click.option("--include", multiple=True, help="Only files matching these gitignore-style globs.")
 @click.option("--exclude", multiple=True, help="Skip files matching these gitignore-style globs.")
@@ -195,6 +222,7 @@ def check(
     jobs,
     timeout,
     max_memory,
+    force_jobs,
     include,
     exclude,
     follow_symlinks,
@@ -208,6 +236,7 @@ def check(
     scheduler,
 ) -> None:
     """Check mesh files (folders stand for the mesh files under them)."""
+    from meshcheck.batch import default_jobs
     from meshcheck.config import ConfigError, ConfigSet
     from meshcheck.options import CheckOptions
 
@@ -255,16 +284,18 @@ def check(
         exclude=tuple(exclude) or conf.get("exclude", ()),
         follow_symlinks=follow_symlinks,
     )
+    unreadable_folders: dict[str, str] = {}
     files = sorted(  # one record per path, in report order (so jsonl can stream in it)
         set(
             discover(
                 paths,
                 selection,
                 warn=lambda m: click.echo(f"meshcheck: warning: {_printable(m)}", err=True),
+                unreadable=unreadable_folders.__setitem__,
             )
         )
     )
-    if not files:
+    if not files and not unreadable_folders:
         click.echo("meshcheck: warning: no mesh files (.stl .obj .ply .off) found", err=True)
     try:
         for path in files:  # every file's own config, read before any work starts
@@ -282,6 +313,16 @@ def check(
         cache_dir = default_dir()
     if executor == "dask" and not scheduler:
         raise click.UsageError("--executor dask needs --scheduler ADDRESS")
+    jobs = jobs or conf.get("jobs") or default_jobs()
+    if jobs > default_jobs() and not force_jobs:
+        if not quiet:
+            click.echo(
+                f"meshcheck: warning: -j {jobs} capped at the {default_jobs()} CPUs this "
+                "process may use (--force-jobs goes over)",
+                err=True,
+            )
+        jobs = default_jobs()
+    max_memory = _memory_limit(max_memory, min(jobs, max(1, len(files))))
     from meshcheck import baseline as baseline_module
     from meshcheck.report import formatter, summarize
 
@@ -297,7 +338,7 @@ def check(
             files,
             options,
             config,
-            jobs or conf.get("jobs"),
+            jobs,
             timeout or conf.get("timeout"),
             max_memory,
             None if no_cache else cache_dir,
@@ -327,6 +368,17 @@ def check(
         )
         sys.exit(exit_status(stop))
 
+    if unreadable_folders:  # folders the user asked for that could not be read: records
+        from meshcheck.runner import error_report
+
+        extra = [
+            error_report(folder, "MC001", reason, options)
+            for folder, reason in sorted(unreadable_folders.items())
+        ]
+        if stream:
+            for k, record in enumerate(extra):
+                stream.add(len(reports) + k, record)
+        reports = sorted([*reports, *extra], key=lambda r: r.path)
     if write_baseline:
         _write_atomic(write_baseline, baseline_module.dump(reports))
     if known is not None:

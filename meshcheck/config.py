@@ -151,10 +151,35 @@ def find_config(start: str | None = None) -> str | None:
 
 def _has_tool_table(path: str) -> bool:
     try:
-        with open(path, "rb") as handle:
-            return "meshcheck" in tomllib.load(handle).get("tool", {})
-    except (OSError, tomllib.TOMLDecodeError):
+        tool = tomllib.loads(read_small_file(path, MAX_CONFIG_BYTES).decode("utf-8")).get("tool")
+    except (SmallFileError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return False
+    return isinstance(tool, dict) and "meshcheck" in tool
+
+
+MAX_CONFIG_BYTES = 1 << 20
+
+
+class SmallFileError(Exception):
+    """A settings file that is not a regular file, is too big, or cannot be read."""
+
+
+def read_small_file(path: str, limit: int) -> bytes:
+    """The bytes of a regular file of at most `limit` bytes. A device, FIFO or folder is
+    refused without being opened for reading (`/dev/zero` would never end, a FIFO blocks)."""
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+        if not stat.S_ISREG(mode):
+            raise SmallFileError(f"{path}: not a regular file")
+        with open(path, "rb") as handle:
+            data = handle.read(limit + 1)
+    except OSError as error:
+        raise SmallFileError(f"{path}: cannot read: {error.strerror or error}") from None
+    if len(data) > limit:
+        raise SmallFileError(f"{path}: larger than {limit >> 20} MiB; not a settings file")
+    return data
 
 
 def load_config(path: str | None) -> Config:
@@ -162,18 +187,26 @@ def load_config(path: str | None) -> Config:
     if path is None:
         return Config()
     try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
+        data = tomllib.loads(read_small_file(path, MAX_CONFIG_BYTES).decode("utf-8"))
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not UTF-8 text") from None
+    except SmallFileError as error:
+        raise ConfigError(str(error)) from None
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path}: not valid TOML: {error}") from None
     except OSError as error:
         raise ConfigError(f"{path}: cannot read: {error.strerror}") from None
+    tool = data.get("tool", {})
+    if not isinstance(tool, dict):
+        raise ConfigError(f"{path}: 'tool' must be a table")
     if os.path.basename(path) == "pyproject.toml":
-        data = data.get("tool", {}).get("meshcheck", {})
+        data = tool.get("meshcheck", {})
         where = f"{path} [tool.meshcheck]"
     else:
-        data = data.get("tool", {}).get("meshcheck", data)
+        data = tool.get("meshcheck", data)
         where = path
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: 'meshcheck' must be a table of settings, not {data!r}")
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
         raise ConfigError(
@@ -240,8 +273,12 @@ def _check_value(key: str, value: Any, where: str) -> Any:
             raise ConfigError(f"{where}: fail-on must be error, warning or info, not {value!r}")
         return value
     if key in ("weld-tolerance", "timeout"):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            raise ConfigError(f"{where}: {key} must be a number > 0")
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not 0 < value < float("inf")
+        ):
+            raise ConfigError(f"{where}: {key} must be a finite number > 0, not {value!r}")
         return float(value)
     if key == "jobs":
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:

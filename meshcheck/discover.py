@@ -35,15 +35,20 @@ def discover(
     paths: Iterable[str],
     selection: Selection = Selection(),
     warn: Callable[[str], None] = lambda message: None,
+    unreadable: Callable[[str, str], None] | None = None,
 ) -> Iterator[str]:
-    """Expand folders into their mesh files (sorted per folder argument); files pass as given."""
+    """Expand folders into their mesh files (sorted per folder argument); files pass as given.
+
+    A folder that cannot be listed (permissions, a path too long) is reported to `unreadable`
+    as (folder, reason): the user asked for what is in it, so it becomes an error record,
+    never a silent skip (without the callback it is a warning)."""
     include, exclude = _spec(selection.include), _spec(selection.exclude)
     for path in paths:
         if not os.path.isdir(path):
             yield path
             continue
         found = []
-        for full in _walk(path, selection.follow_symlinks, warn):
+        for full in _walk(path, selection.follow_symlinks, warn, unreadable):
             rel = os.path.relpath(full, path).replace(os.sep, "/")
             if exclude is not None and exclude.match_file(rel):
                 continue
@@ -53,7 +58,19 @@ def discover(
         yield from sorted(found)
 
 
-def _walk(top: str, follow: bool, warn: Callable[[str], None]) -> Iterator[str]:
+def _walk(
+    top: str,
+    follow: bool,
+    warn: Callable[[str], None],
+    unreadable: Callable[[str, str], None] | None = None,
+) -> Iterator[str]:
+    def cannot(folder: str, what: str, error: OSError) -> None:
+        reason = f"cannot {what} folder ({error.strerror or error})"
+        if unreadable is None:
+            warn(f"{folder}: {reason}")
+        else:
+            unreadable(folder, reason)
+
     seen: set[tuple[int, int]] = set()
     stack = [top]
     while stack:
@@ -61,7 +78,7 @@ def _walk(top: str, follow: bool, warn: Callable[[str], None]) -> Iterator[str]:
         try:
             info = os.stat(folder)
         except OSError as error:
-            warn(f"{folder}: cannot read folder ({error.strerror})")
+            cannot(folder, "read", error)
             continue
         key = (info.st_dev, info.st_ino)
         if key in seen:
@@ -71,7 +88,7 @@ def _walk(top: str, follow: bool, warn: Callable[[str], None]) -> Iterator[str]:
         try:
             entries = sorted(os.scandir(folder), key=lambda e: e.name)
         except OSError as error:
-            warn(f"{folder}: cannot list folder ({error.strerror})")
+            cannot(folder, "list", error)
             continue
         for entry in entries:
             try:

@@ -228,3 +228,103 @@ def test_the_action_passes_hostile_inputs_as_words(tmp_path: Path) -> None:
         '<check><--fail-on><warning><";touch><pwned3"><--format><sarif><-o><meshcheck.sarif><-->'
         "<a.stl><$(touch><pwned)><`touch><pwned2`><*>"
     )
+
+
+@pytest.mark.parametrize("option", ["--config", "--baseline"])
+def test_settings_files_that_are_not_regular_files_are_refused_unread(option, tmp_path) -> None:
+    fifo = tmp_path / "settings.fifo"
+    os.mkfifo(fifo)
+    for target in ("/dev/zero", str(fifo)):  # /dev/zero never ends, a FIFO blocks
+        code, out = check(option, target, str(FIXTURES / "torus.obj"))
+        assert code == 2 and "not a regular file" in out, out
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("timeout = inf\n", "timeout must be a finite number"),
+        ("weld-tolerance = nan\n", "weld-tolerance must be a finite number"),
+        ("[tool]\nmeshcheck = 5\n", "'meshcheck' must be a table"),
+        ("tool = 3\n", "'tool' must be a table"),
+    ],
+)
+def test_odd_config_values_are_config_errors(tmp_path, text, words) -> None:
+    config = tmp_path / "meshcheck.toml"
+    config.write_text(text)
+    code, out = check("--config", str(config), str(FIXTURES / "torus.obj"))
+    assert code == 2 and words in out and str(config) in out, out
+
+
+def test_a_pyproject_with_a_bad_tool_table_found_upward_is_a_config_error(tmp_path) -> None:
+    shutil.copy(FIXTURES / "torus.obj", tmp_path / "torus.obj")
+    (tmp_path / "pyproject.toml").write_text("[tool]\nmeshcheck = 5\n")
+    code, out = check(str(tmp_path / "torus.obj"))
+    assert code == 2 and "must be a table" in out
+
+
+def test_a_memory_limit_no_worker_can_start_under_is_refused() -> None:
+    code, out = check("--max-memory", "5", str(FIXTURES / "torus.obj"))
+    assert code == 2 and "below the 256 MiB" in out
+    assert check("--max-memory", "0", str(FIXTURES / "torus.obj"))[0] == 0
+
+
+def test_the_default_memory_limit_is_a_share_of_the_machine() -> None:
+    from meshcheck.batch import memory_share
+
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    assert memory_share(2) == max(512 << 20, int(total * 0.8) // 2)
+    assert memory_share(10**6) == 512 << 20
+
+
+def test_jobs_above_the_cpu_count_are_capped_unless_forced(monkeypatch) -> None:
+    import meshcheck.batch as batch
+
+    seen = []
+    real = batch.run_batch
+    monkeypatch.setattr(batch, "default_jobs", lambda: 2)
+    monkeypatch.setattr(batch, "run_batch", lambda *a, **k: seen.append(k["jobs"]) or real(*a, **k))
+    result = CliRunner().invoke(
+        main, ["check", "--no-cache", "-j", "64", str(FIXTURES / "torus.obj")]
+    )
+    assert result.exit_code == 0 and "capped at the 2 CPUs" in result.output
+    CliRunner().invoke(main, ["check", "--no-cache", "-j", "3", "--force-jobs", str(FIXTURES)])
+    assert seen == [2, 3]
+
+
+def test_a_folder_that_cannot_be_listed_is_an_error_record(tmp_path, monkeypatch) -> None:
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    shutil.copy(FIXTURES / "torus.obj", tmp_path / "torus.obj")
+    real_scandir = os.scandir
+
+    def scandir(path="."):
+        if os.path.abspath(path) == str(locked):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_scandir(path)
+
+    monkeypatch.setattr(os, "scandir", scandir)
+    for named in (locked, tmp_path):
+        code, out = check("--format", "json", str(named))
+        records = {Path(f["path"]).name: f for f in json.loads(out)["files"]}
+        assert code == 1, out
+        assert records["locked"]["error"]["code"] == "MC001"
+        assert "cannot list folder (Permission denied)" in records["locked"]["error"]["message"]
+
+
+def test_csv_cells_that_spreadsheets_would_evaluate_are_defused(tmp_path, monkeypatch) -> None:
+    shutil.copy(FIXTURES / "open_box.obj", tmp_path / "=HYPERLINK(1).obj")
+    monkeypatch.chdir(tmp_path)
+    _, out = check("--format", "csv", "=HYPERLINK(1).obj")
+    assert out.splitlines()[1].startswith("'=HYPERLINK(1).obj,ok,")
+    from meshcheck.report.csv_report import cell
+
+    assert cell("=1+1") == "'=1+1" and cell("@x") == "'@x" and cell("-x") == "'-x"
+    assert cell(-1.5) == "-1.5" and cell(-3) == "-3" and cell("plain") == "plain"
+
+
+def test_bidi_controls_are_printed_escaped() -> None:
+    from meshcheck.report.text import printable
+
+    assert printable("part\u202egpj.stl") == "part\\u202egpj.stl"
+    assert printable("a\u2066b\u2069") == "a\\u2066b\\u2069"
+    assert printable("été ✓") == "été ✓"

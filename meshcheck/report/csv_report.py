@@ -13,7 +13,9 @@ characters (newline included) and undecodable name bytes appear as `\\x1b`, `\\x
 `\\udcff`, so each row is one physical line (grep, sort and `wc -l` work), printing the CSV on
 a terminal is safe, and the output is valid UTF-8. Names without control characters — commas,
 quotes, `%`, spaces, any Unicode — are written exactly as they are, so a script can open them.
-Cells are not defused for spreadsheets that evaluate formulas (`=…`): that would change the data.
+A text cell that a spreadsheet would evaluate as a formula — one starting with `=`, `+`, `-`,
+`@`, a tab or a carriage return — is prefixed with `'` (OWASP's advice on CSV injection): a
+file named `=HYPERLINK(…).stl` stays a name. Numbers are never prefixed (`-1.5` is a volume).
 """
 
 from __future__ import annotations
@@ -47,7 +49,13 @@ def cell(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, float):
         return repr(value)
-    return printable(str(value))
+    if isinstance(value, int):
+        return str(value)
+    text = printable(str(value))
+    return "'" + text if text[:1] in _FORMULA_STARTS else text
+
+
+_FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
 
 
 def row(report: Any) -> dict[str, str]:

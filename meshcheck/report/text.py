@@ -12,12 +12,24 @@ from typing import Any
 _STYLE = {"error": "red", "warning": "yellow", "info": "cyan"}
 
 
+#: Bidirectional controls: a name holding U+202E shows its end first ("gpj.lts" tricks);
+#: printed escaped, like control characters (Trojan Source, CVE-2021-42574).
+_BIDI = frozenset((0x061C, 0x200E, 0x200F, *range(0x202A, 0x202F), *range(0x2066, 0x206A)))
+
+
 def printable(text: str) -> str:
-    """Escape control characters (and lone surrogates from undecodable names) for a terminal."""
+    """Escape control characters, bidirectional controls and lone surrogates (from
+    undecodable names) for a terminal."""
     out = []
     for ch in text:
         code = ord(ch)
-        if code < 32 or code == 127 or 0x80 <= code < 0xA0 or 0xD800 <= code <= 0xDFFF:
+        if (
+            code < 32
+            or code == 127
+            or 0x80 <= code < 0xA0
+            or 0xD800 <= code <= 0xDFFF
+            or code in _BIDI
+        ):
             out.append(f"\\x{code:02x}" if code < 256 else f"\\u{code:04x}")
         else:
             out.append(ch)
@@ -70,12 +82,13 @@ def render(
             err = report.error
             lines.append(
                 f"{_paint(name, None, color, True)}: "
-                f"{_paint('unreadable', 'red', color, True)} — {err['code']} "
+                f"{_paint('unreadable', 'red', color, True)} — {printable(err['code'])} "
                 f"{printable(err['message'])}"
             )
             continue
         colour = "red" if report.fails(threshold) else ("yellow" if report.findings else "green")
-        lines.append(f"{_paint(name, None, color, True)}: {_paint(report.verdict, colour, color)}")
+        verdict = printable(report.verdict)  # escaped too: it may come from a cache entry
+        lines.append(f"{_paint(name, None, color, True)}: {_paint(verdict, colour, color)}")
         for f in report.findings:
             label = f"{f.severity.label:<7}"
             where = ""
@@ -84,7 +97,8 @@ def render(
                 more = ", …" if f.count > len(f.sample) and len(f.sample) > 1 else ""
                 where = f"  [{shown}{more}]"
             lines.append(
-                f"  {_paint(label, _STYLE[f.severity.label], color)} {f.code} {f.name}: "
+                f"  {_paint(label, _STYLE[f.severity.label], color)} {printable(f.code)} "
+                f"{printable(f.name)}: "
                 f"{printable(f.message)}{_paint(where, 'bright_black', color)}"
             )
         if not quiet:
