@@ -1,19 +1,86 @@
-"""Which closed shells lie inside which: the orientation a solid's shells should have.
+"""How closed shells combine into a solid: the nonzero winding rule, as slicers fill them.
 
-A part with a cavity is two closed shells, the outer one wound outward (positive volume) and
-the cavity wound inward (negative volume), so a negative volume alone does not mean "inside
-out". A shell's correct sign follows from how many other shells enclose it: even → outward,
-odd → inward. Enclosure is decided by ray parity from a point of the shell against each shell
-whose bounding box contains it, vectorised over that shell's triangles.
+A point is solid when the winding number of the shells around it is not zero (PrusaSlicer's
+regular slicing, Cura's union of volumes). Each closed, consistently wound shell adds its sign
+(+1 wound outward, positive volume; −1 inward) to the winding number of everything it
+encloses. So a cavity is a shell wound inward inside another shell; an outward shell inside an
+outward shell is simply more solid (the winding number is 2 there); and a shell is wrongly
+wound only where it makes the winding number negative — an inverted outer shell, or any shell
+inside such a region.
+
+`plan` finds which shell encloses which (bounding boxes, then ray parity of sample points),
+and chooses for each shell the sign that makes every winding number non-negative while
+leaving the solid unchanged: with w the winding number around a shell (the sum of the signs
+of the shells enclosing it) and s its sign, the new sign is s when w > 0, +1 when w = 0 and
+−s when w < 0. Then every region's new winding number is the absolute value of its old one,
+so the nonzero rule fills exactly what it filled before. Shells that may cross each other
+(sample points both inside and outside) are never flipped, nor is anything nested with them:
+flipping there could change the solid.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 # an arbitrary direction, so rays almost surely miss edges and vertices
 _RAY = np.array([0.8497596, 0.4172531, 0.3223917])
 _MAX_PAIRS = 2_000_000  # bounding-box pairs examined before giving up on nesting
+_SAMPLES = 16  # face centroids of a shell tested against another shell
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Per component: what the winding rule says of each closed shell."""
+
+    flip: np.ndarray  # wound against the rule (makes a winding number negative): flip it
+    frozen: np.ndarray  # wound against the rule, but nested with crossing shells: leave it
+    doubled: np.ndarray  # outward inside solid material: filled as solid, not a cavity
+    winding_around: np.ndarray  # winding number of the region around the shell (int)
+
+
+def plan(
+    points: np.ndarray,
+    faces: np.ndarray,
+    face_component: np.ndarray,
+    volume: np.ndarray,
+    solid: np.ndarray,
+) -> Plan:
+    """The orientation plan for the `solid` components (closed, orientable, consistently
+    wound); other components are never flagged."""
+    count = volume.size
+    flip = np.zeros(count, dtype=bool)
+    frozen = np.zeros(count, dtype=bool)
+    doubled = np.zeros(count, dtype=bool)
+    around = np.zeros(count, dtype=np.int64)
+    ids = np.flatnonzero(solid)
+    sign = np.where(volume > 0, 1, -1).astype(np.int64)
+    if ids.size == 0:
+        return Plan(flip, frozen, doubled, around)
+    if ids.size == 1 or ids.size * ids.size > _MAX_PAIRS:
+        flip[ids] = volume[ids] < 0  # nothing to nest in (or too many shells: sign alone)
+        return Plan(flip, frozen, doubled, around)
+    corners = points[faces]  # (F,3,3)
+    low = np.full((count, 3), np.inf)
+    high = np.full((count, 3), -np.inf)
+    np.minimum.at(low, face_component, corners.min(axis=1))
+    np.maximum.at(high, face_component, corners.max(axis=1))
+    encloses, tangled = _relations(corners, face_component, ids, low, high)
+    # encloses[a, b]: shell ids[a] lies inside shell ids[b]
+    s = sign[ids]
+    around_ids = encloses.astype(np.int64) @ s
+    new = np.where(around_ids > 0, s, np.where(around_ids == 0, 1, -s))
+    wants = new != s
+    # a shell nested with a crossing pair (or crossing itself) keeps its winding
+    related = encloses | encloses.T | np.eye(ids.size, dtype=bool)
+    uncertain = (related.astype(np.int64) @ tangled.astype(np.int64)) > 0
+    flip[ids] = wants & ~uncertain
+    frozen[ids] = wants & uncertain
+    # after the plan every winding number is the absolute value of the old one
+    doubled[ids] = (np.abs(around_ids + s) >= 2) & (new > 0)
+    around[ids] = around_ids
+    return Plan(flip, frozen, doubled, around)
 
 
 def wrong_orientation(
@@ -23,39 +90,49 @@ def wrong_orientation(
     volume: np.ndarray,
     solid: np.ndarray,
 ) -> np.ndarray:
-    """Per component: True where a solid shell's volume sign contradicts its nesting depth.
+    """Per component: True where a shell is wound against the winding rule (flippable or not)."""
+    p = plan(points, faces, face_component, volume, solid)
+    return p.flip | p.frozen
 
-    `solid` marks closed, orientable, consistently wound components; others are never flagged.
-    """
-    count = volume.size
-    wrong = np.zeros(count, dtype=bool)
-    ids = np.flatnonzero(solid)
-    if ids.size == 0:
-        return wrong
-    if ids.size == 1 or ids.size * ids.size > _MAX_PAIRS:
-        wrong[ids] = volume[ids] < 0  # nothing to nest in (or too many shells: sign alone)
-        return wrong
-    corners = points[faces]  # (F,3,3)
-    low = np.full((count, 3), np.inf)
-    high = np.full((count, 3), -np.inf)
-    np.minimum.at(low, face_component, corners.min(axis=1))
-    np.maximum.at(high, face_component, corners.max(axis=1))
-    first_face = np.full(count, faces.shape[0], dtype=np.int64)
-    np.minimum.at(first_face, face_component, np.arange(faces.shape[0]))
-    depth = np.zeros(count, dtype=np.int64)
-    inside_box = (
-        (low[ids][:, None, :] >= low[ids][None, :, :]).all(axis=2)
-        & (high[ids][:, None, :] <= high[ids][None, :, :]).all(axis=2)
-        & (ids[:, None] != ids[None, :])
-    )  # [i, j]: shell ids[i] lies in the box of shell ids[j]
-    for i, j in zip(*np.nonzero(inside_box), strict=True):
-        inner, outer = ids[i], ids[j]
-        probe = corners[first_face[inner]].mean(axis=0)
-        if _inside(probe, corners[face_component == outer]):
-            depth[inner] += 1
-    expected_positive = depth[ids] % 2 == 0
-    wrong[ids] = (volume[ids] > 0) != expected_positive
-    return wrong
+
+def _relations(
+    corners: np.ndarray,
+    face_component: np.ndarray,
+    ids: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(encloses, tangled) over the solid shells `ids`: encloses[a, b] when every sample of
+    shell a is inside shell b (and a's box inside b's); tangled[a] when some shell's samples
+    fall both inside and outside another (they may cross)."""
+    n = ids.size
+    encloses = np.zeros((n, n), dtype=bool)
+    tangled = np.zeros(n, dtype=bool)
+    lo, hi = low[ids], high[ids]
+    overlap = (lo[:, None, :] <= hi[None, :, :]).all(axis=2) & (
+        hi[:, None, :] >= lo[None, :, :]
+    ).all(axis=2)
+    np.fill_diagonal(overlap, False)
+    samples = [_samples(corners[face_component == c]) for c in ids]
+    triangles: dict[int, np.ndarray] = {}
+    for a, b in zip(*np.nonzero(overlap), strict=True):
+        if b not in triangles:
+            triangles[b] = corners[face_component == ids[b]]
+        inside = np.array([_inside(p, triangles[b]) for p in samples[a]])
+        if inside.all():
+            if (lo[a] >= lo[b]).all() and (hi[a] <= hi[b]).all():
+                encloses[a, b] = True
+            else:
+                tangled[a] = tangled[b] = True  # inside by rays, outside by box: crossing
+        elif inside.any():
+            tangled[a] = tangled[b] = True
+    return encloses, tangled
+
+
+def _samples(triangles: np.ndarray) -> np.ndarray:
+    """Up to `_SAMPLES` face centroids spread over a shell (the first face's among them)."""
+    pick = np.unique(np.linspace(0, triangles.shape[0] - 1, _SAMPLES).astype(np.int64))
+    return triangles[pick].mean(axis=1)
 
 
 def _inside(point: np.ndarray, triangles: np.ndarray) -> bool:

@@ -1220,6 +1220,26 @@ def catalogue_fixtures() -> Fixtures:
             components=2,
         ),
     )
+    # Two 1-unit blocks embedded in a 5-unit block, all three wound outward: under the
+    # nonzero rule (slicers) the blocks are more solid; the enclosed solid is the big block,
+    # volume 125. Not a cavity and not inside out.
+    body = [(5 * x, 5 * y, 5 * z) for x, y, z in CUBE_V]
+    blocks = [
+        [(1 + x, 1 + y, 1 + z) for x, y, z in CUBE_V],
+        [(3 + x, 3 + y, 3 + z) for x, y, z in CUBE_V],
+    ]
+    shells = [*CUBE_T, *(tuple(t + 8 for t in tri) for tri in CUBE_T)]
+    shells += [tuple(t + 16 for t in tri) for tri in CUBE_T]
+    out["embedded_blocks.obj"] = (
+        obj_text(body + blocks[0] + blocks[1], shells),
+        clean_closed(
+            "A 5-unit block with two 1-unit blocks inside it, all three wound outward "
+            "(embedded solids: the nonzero rule fills the 5-unit block, volume 125)",
+            v=24,
+            f=36,
+            components=3,
+        ),
+    )
     tiny = [(0.02 * x, 0.02 * y, 0.02 * z) for x, y, z in CUBE_V]
     out["tiny_cube_in_metres.stl"] = (
         stl_binary("a 20 mm cube written in metres", tiny, CUBE_T),

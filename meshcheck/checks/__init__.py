@@ -51,6 +51,7 @@ _MODULE_NAMES = (
     "mc404_multiple_components",
     "mc405_unexpected_components",
     "mc406_stl_normal_mismatch",
+    "mc407_nested_solid",
     "mc501_zero_area_face",
     "mc502_needle_face",
     "mc503_suspicious_scale",

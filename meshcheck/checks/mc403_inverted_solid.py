@@ -1,12 +1,16 @@
-"""Closed, consistently wound shells wound inside out for where they sit.
+"""Closed shells wound against the nonzero winding rule: they make the winding number negative.
 
 What it detects:
-    Closed, consistently wound components whose signed volume has the wrong sign for their
-    nesting: a shell enclosed by an even number of other shells (an outer surface, or a solid
-    inside a cavity) must enclose positive volume; a shell enclosed by an odd number (a
-    cavity) must be wound inward, negative. Nesting is decided by ray parity from a point of
-    each shell against the shells whose bounding boxes contain it. A correctly built hollow
-    part (outer shell outward, cavity inward) passes.
+    Closed, consistently wound components that make the winding number of the space they
+    enclose negative — the one way a shell can be wound wrongly when shells combine as slicers
+    fill them (the nonzero rule: solid wherever the winding number is not zero). Each shell
+    adds +1 (wound outward, positive volume) or −1 (inward) to the winding number of what it
+    encloses; enclosure is decided by ray parity of sample points against each shell whose
+    bounding box contains them. So an outer shell wound inward is reported, and so is every
+    shell inside it that is wound along with it (an inside-out hollow part: both shells). A
+    cavity (an inward shell inside an outward one) passes; an outward shell inside an outward
+    shell is more solid, not an error (MC407 says so). Shells that may cross each other are
+    judged, but `fix` does not flip them.
 
 Why it matters:
     Slicers and boolean tools take the winding as the side the material is on: an inverted
@@ -17,14 +21,16 @@ Example:
     part) passes.
 
 How to fix:
-    `meshcheck fix` flips such components to the sign their nesting needs (default step
-    `outward`).
+    `meshcheck fix` (default step `outward`) gives each reported shell the sign that makes
+    every winding number non-negative while the nonzero rule fills exactly what it filled
+    before: the printed part never changes.
 
 Options:
     None.
 """
 
 from collections.abc import Iterator
+from typing import Any
 
 from meshcheck.checks.base import Context, plural
 from meshcheck.findings import Diagnostic
@@ -32,40 +38,63 @@ from meshcheck.findings import Diagnostic
 CODE = "MC403"
 NAME = "inverted-solid"
 SEVERITY = "error"
-SUMMARY = "Closed shells wound inside out for their nesting (outer inward, or cavity outward)."
+SUMMARY = "Closed shells that make the winding number negative (an outer shell wound inward)."
 FIXABLE = "outward"
+
+
+def shell_plan(ctx: Context) -> Any:
+    """The winding-rule plan of the file's closed shells (computed once per file), or None."""
+    if "shell_plan" in ctx.cache:
+        return ctx.cache["shell_plan"]
+    import numpy as np
+
+    topo, geom = ctx.topo, ctx.geom
+    found = None
+    if topo.n_faces and geom.finite:
+        volume = np.bincount(
+            topo.face_component, weights=geom.signed_volume_terms, minlength=topo.n_components
+        )
+        flips = np.bincount(
+            topo.face_component, weights=topo.face_flip, minlength=topo.n_components
+        )
+        solid = topo.comp_closed & topo.comp_orientable & ~(flips > 0)
+        if (solid & (volume < 0)).any() or solid.sum() >= 2:
+            from meshcheck.nesting import plan
+
+            points = ctx.mesh.vertices[ctx.file_vertex]
+            found = plan(points, topo.faces, topo.face_component, volume, solid)
+    ctx.cache["shell_plan"] = found
+    return found
 
 
 def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
-    topo, geom = ctx.topo, ctx.geom
-    if topo.n_faces == 0 or not geom.finite:
-        return
-    volume = np.bincount(
-        topo.face_component, weights=geom.signed_volume_terms, minlength=topo.n_components
-    )
-    flips = np.bincount(topo.face_component, weights=topo.face_flip, minlength=topo.n_components)
-    inconsistent = flips > 0
-    solid = topo.comp_closed & topo.comp_orientable & ~inconsistent
-    if not (solid & (volume < 0)).any() and solid.sum() < 2:
-        return  # one outward shell (the common case): nothing can be nested wrongly
-    from meshcheck.nesting import wrong_orientation
-
-    points = ctx.mesh.vertices[ctx.file_vertex]
-    wrong = wrong_orientation(points, topo.faces, topo.face_component, volume, solid)
+    found = shell_plan(ctx)
+    if found is None:
+        return  # one outward shell (the common case): nothing can be wound wrongly
+    wrong = found.flip | found.frozen
     inverted = np.flatnonzero(wrong)
-    if inverted.size:
-        faces = np.flatnonzero(np.isin(topo.face_component, inverted))
-        outer = int((volume[inverted] < 0).sum())
-        cavities = int(inverted.size) - outer
-        parts = []
-        if outer:
-            parts.append(f"{plural(outer, 'shell')} enclosing material face inward")
-        if cavities:
-            parts.append(f"{plural(cavities, 'cavity shell')} face outward")
-        yield Diagnostic(
-            int(inverted.size),
-            "; ".join(parts) + " (outer shells need positive volume, cavities negative)",
-            ctx.face_sample(faces),
-        )
+    if not inverted.size:
+        return
+    faces = np.flatnonzero(np.isin(ctx.topo.face_component, inverted))
+    outer = int((found.winding_around[inverted] == 0).sum())
+    inside = int(inverted.size) - outer
+    parts = []
+    if outer:
+        parts.append(f"{plural(outer, 'shell')} wound inside out (inward, with nothing around)")
+    if inside:
+        parts.append(f"{plural(inside, 'shell')} inside an inside-out shell, wound along with it")
+    frozen = int(found.frozen.sum())
+    note = (
+        f"; {plural(frozen, 'shell')} may cross another shell: `fix` leaves "
+        f"{'it' if frozen == 1 else 'them'} as wound"
+        if frozen
+        else ""
+    )
+    yield Diagnostic(
+        int(inverted.size),
+        "; ".join(parts) + " (the winding number is negative inside; the nonzero rule needs "
+        "it ≥ 0)" + note,
+        ctx.face_sample(faces),
+    )

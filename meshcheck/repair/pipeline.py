@@ -432,9 +432,14 @@ def _verdict(
     written: bool,
     target: str,
 ) -> str:
+    threshold = Severity.parse(request.options.fail_on)
+    remaining = [c for c in proof.codes if c.status == "still failing"]
+    above = sum(1 for c in remaining if Severity.parse(c.severity) >= threshold)
+    below = len(remaining) - above
     counts = (
-        f"{len(proof.fixed)} fixed, {len(proof.still_failing)} still failing, "
-        f"{len(proof.newly_introduced)} newly introduced"
+        f"{len(proof.fixed)} fixed, {above} still failing"
+        + (f", {below} still present below --fail-on" if below else "")
+        + f", {len(proof.newly_introduced)} newly introduced"
     )
     where = f"wrote {target}" if written else "nothing written"
     if blocked:

@@ -226,19 +226,27 @@ def outward(state: MeshState) -> tuple[MeshState, StepRecord]:
     volume = np.bincount(topo.face_component, weights=geom.signed_volume_terms, minlength=comps)
     pending = np.bincount(topo.face_component, weights=topo.face_flip, minlength=comps) > 0
     solid = topo.comp_closed & topo.comp_orientable & ~pending
-    from meshcheck.nesting import wrong_orientation
-
-    # a cavity's shell is meant to face inward: the nesting depth decides, not the sign alone
-    inverted = wrong_orientation(positions, topo.faces, topo.face_component, volume, solid)
-    flip = np.zeros(state.n_faces, dtype=bool)
-    flip[analysed] = inverted[topo.face_component]
-    n_inv = int(inverted.sum())
     open_comps = int((~topo.comp_closed).sum())
     tail = (
         f"; {_plural(open_comps, 'open component')} left as wound (no inside to point away from)"
         if open_comps
         else ""
     )
+    from meshcheck.nesting import plan
+
+    # the nonzero winding rule decides (cavities inward, embedded solids outward), and the
+    # flips it asks for leave the solid a slicer fills unchanged; crossing shells are left
+    shells = plan(positions, topo.faces, topo.face_component, volume, solid)
+    inverted = shells.flip
+    frozen = int(shells.frozen.sum())
+    if frozen:
+        tail += (
+            f"; {_plural(frozen, 'inside-out shell')} that may cross another shell left as "
+            "wound (flipping could change the solid)"
+        )
+    flip = np.zeros(state.n_faces, dtype=bool)
+    flip[analysed] = inverted[topo.face_component]
+    n_inv = int(inverted.sum())
     if not n_inv:
         return state, StepRecord(
             "outward", "meshcheck", "no change", "closed components already face outward" + tail
@@ -248,7 +256,8 @@ def outward(state: MeshState) -> tuple[MeshState, StepRecord]:
         "meshcheck",
         "applied",
         f"flipped {_plural(n_inv, 'inside-out closed component')} "
-        f"({_plural(int(flip.sum()), 'face')}) to the volume sign their nesting needs" + tail,
+        f"({_plural(int(flip.sum()), 'face')}) so no winding number is negative (the solid a "
+        "slicer fills is unchanged)" + tail,
         {"components_flipped": n_inv, "faces_flipped": int(flip.sum())},
     )
 
