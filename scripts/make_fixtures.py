@@ -504,6 +504,40 @@ def stl_fixtures() -> Fixtures:
             volume_sign=None,
         ),
     )
+    # The same cracked cube beside a second closed cube whose corner sits 5e-10 from the
+    # crack's corner (0,0,0): the cube [-1-5e-10, -5e-10] x [-1,0] x [-1,0] (in float32 its
+    # low x is -1). The weld that closes the crack (1e-9, chained) also joins the second
+    # cube's corner to the first cube: a pinch vertex appears (0 -> 1), so it must not be
+    # recommended. V = 9 + 8, E = 20 + 18, F = 24, one loop of 4 boundary edges.
+    near = [(-1.0 - 5e-10 if x == 0 else -5e-10, y - 1.0, z - 1.0) for x, y, z in CUBE_V]
+    both_t = CUBE_T + [(a + 8, b + 8, c + 8) for a, b, c in CUBE_T]
+    out["hairline_crack_near_shell.stl"] = (
+        stl_binary(
+            "cracked cube and a cube touching its corner", CUBE_V + near, both_t, override=crack
+        ),
+        expect(
+            "Binary STL: hairline_crack.stl's cube plus a closed cube whose corner is 5e-10 "
+            "from the crack's corner; welding the crack would pinch the two cubes together",
+            vertices=17,
+            faces=24,
+            edges=38,
+            boundary_edges=4,
+            non_manifold_edges=0,
+            boundary_loops=1,
+            euler_characteristic=17 - 38 + 24,
+            components=2,
+            genus=0,
+            closed=False,
+            orientable=True,
+            winding_consistent=True,
+            non_manifold_vertices=0,
+            duplicate_faces=0,
+            degenerate_faces=0,
+            unreferenced_vertices=0,
+            duplicate_vertices=3 * 24 - 17,
+            volume_sign=None,
+        ),
+    )
     return out
 
 

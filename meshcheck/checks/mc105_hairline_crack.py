@@ -2,8 +2,10 @@
 
 What it detects:
     Pairs of distinct boundary vertices closer than the crack tolerance (default 1e-6 × the
-    bounding-box diagonal). The message says how many boundary edges and holes a weld at that
-    distance would close. Only boundary vertices are indexed, so the check is cheap.
+    bounding-box diagonal). The message gives what the weld that reaches every pair does — run
+    exactly as `--weld-tolerance` runs it, on the whole mesh, chained — to the boundary edges,
+    boundary loops, non-manifold edges, pinch vertices and degenerate faces. It recommends that
+    weld only when it closes boundary edges and makes none of the others worse.
 
 Why it matters:
     Exporters that write each patch separately round shared coordinates differently; the part
@@ -40,8 +42,6 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     if not boundary.any() or not geom.finite or not geom.diagonal > 0:
         return
     import numpy as np
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree  # imported only when there is a boundary to search
 
     distance = ctx.options.crack_tolerance * geom.diagonal
@@ -50,34 +50,63 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     pairs = cKDTree(welded_points[ends]).query_pairs(distance, output_type="ndarray")
     if not pairs.size:
         return
-    n = topo.n_vertices
     a, b = ends[pairs[:, 0]], ends[pairs[:, 1]]
-    graph = coo_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(n, n))
-    _, label = connected_components(graph, directed=False)
-    moved = topo.faces if label is None else label[topo.faces]
-    keep = (
-        (moved[:, 0] != moved[:, 1]) & (moved[:, 1] != moved[:, 2]) & (moved[:, 0] != moved[:, 2])
-    )
-    moved = moved[keep]
-    lo = np.minimum(moved, np.roll(moved, -1, axis=1)).reshape(-1)
-    hi = np.maximum(moved, np.roll(moved, -1, axis=1)).reshape(-1)
-    keys, counts = np.unique(lo * n + hi, return_counts=True)
-    open_keys = keys[counts == 1]
-    after = int(open_keys.size)
-    before = int(boundary.sum())
-    holes_after = _loops(open_keys // n, open_keys % n, n)
-    holes_before = int(topo.loop_sizes.size)
     crack_vertices = np.unique(np.concatenate([a, b]))
     gap = float(np.sqrt(((welded_points[a] - welded_points[b]) ** 2).sum(axis=1)).max())
     suggest = _round_up(gap)
-    yield Diagnostic(
-        int(crack_vertices.size),
-        f"{plural(int(crack_vertices.size), 'boundary vertex', 'boundary vertices')} lie within "
-        f"{gap:.3g} of another; welding them closes {before - after} of {before} boundary "
-        f"edges (boundary loops {holes_before} → {holes_after}); "
-        f"use --weld-tolerance {suggest:g}",
-        ctx.vertex_sample(crack_vertices),
+    before = _measures(ctx.topo, int(ctx.stats.get("degenerate_faces") or 0))
+    after = _weld_effects(ctx, suggest)
+    names = (
+        ("boundary edges", 0),
+        ("boundary loops", 1),
+        ("non-manifold edges", 2),
+        ("pinch vertices", 3),
+        ("degenerate faces", 4),
     )
+    effects = ", ".join(f"{name} {before[k]} → {after[k]}" for name, k in names)
+    worse = [f"{name} {before[k]} → {after[k]}" for name, k in names[2:] if after[k] > before[k]]
+    worse += [f"boundary loops {before[1]} → {after[1]}"] if after[1] > before[1] else []
+    head = (
+        f"{plural(int(crack_vertices.size), 'boundary vertex', 'boundary vertices')} lie within "
+        f"{gap:.3g} of another; the whole-mesh weld at --weld-tolerance {suggest:g} (as check "
+        f"and fix run it) gives {effects}"
+    )
+    if worse:
+        advice = (
+            f"; not recommended: it makes the mesh worse ({', '.join(worse)}) — close these "
+            "seams in the modelling tool"
+        )
+    elif after[0] < before[0]:
+        advice = f"; use --weld-tolerance {suggest:g}"
+    else:
+        advice = "; it closes nothing: not recommended"
+    yield Diagnostic(int(crack_vertices.size), head + advice, ctx.vertex_sample(crack_vertices))
+
+
+def _measures(topo, degenerate: int) -> tuple[int, int, int, int, int]:
+    """(boundary edges, boundary loops, non-manifold edges, pinch vertices, degenerate faces)."""
+    pinch = int(((topo.vertex_fans > 1) & ~topo.vertex_on_nonmanifold_edge).sum())
+    return (
+        int((topo.edge_count == 1).sum()),
+        int(topo.loop_sizes.size),
+        int((topo.edge_count > 2).sum()),
+        pinch,
+        degenerate,
+    )
+
+
+def _weld_effects(ctx: Context, distance: float) -> tuple[int, int, int, int, int]:
+    """The measures after exactly the weld `--weld-tolerance distance` runs: every vertex of
+    the file, chained within `distance` (a k-d tree), then the topology rebuilt."""
+    from meshcheck import topology
+    from meshcheck.weld import weld
+
+    welded = weld(ctx.mesh.vertices, "tolerance", distance)
+    soup = ctx.mesh.corner_soup  # an STL's faces are its corners in order
+    faces = welded.remap.reshape(-1, 3) if soup else welded.remap[ctx.mesh.faces]
+    degenerate = topology.degenerate_mask(faces)
+    rebuilt = topology.build(faces[~degenerate], welded.n_welded)
+    return _measures(rebuilt, int(degenerate.sum()))
 
 
 def _round_up(value: float) -> float:
@@ -93,17 +122,3 @@ def _round_up(value: float) -> float:
 def _welded_points(ctx):
     """Coordinates of each welded vertex (its first file vertex)."""
     return ctx.mesh.vertices[ctx.file_vertex]
-
-
-def _loops(a, b, n: int) -> int:
-    """Connected pieces of the boundary-edge graph left after the weld."""
-    import numpy as np
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    if not a.size:
-        return 0
-    ends = np.unique(np.concatenate([a, b]))
-    ia, ib = np.searchsorted(ends, a), np.searchsorted(ends, b)
-    graph = coo_matrix((np.ones(a.size, dtype=np.int8), (ia, ib)), shape=(ends.size, ends.size))
-    return int(connected_components(graph, directed=False)[0])
