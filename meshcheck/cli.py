@@ -322,6 +322,8 @@ def check(
                 err=True,
             )
         jobs = default_jobs()
+    if executor == "dask" and str(max_memory).strip().lower() == "auto":
+        max_memory = "0"  # the client's RAM says nothing of the cluster's workers
     max_memory = _memory_limit(max_memory, min(jobs, max(1, len(files))))
     from meshcheck import baseline as baseline_module
     from meshcheck.report import formatter, summarize
