@@ -56,6 +56,11 @@ def _worker_main(
         with contextlib.suppress(OSError):
             other.close()
     die_with_parent(supervisor)
+    import faulthandler
+
+    # a crash of this worker is the supervisor's MC014 record, not a C-level dump on the
+    # user's terminal (faulthandler is on when a test runner or -X faulthandler forked us)
+    faulthandler.disable()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the supervisor handles Ctrl-C
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_DFL)

@@ -37,7 +37,7 @@ class ByteSize(click.ParamType):
 
 
 #: Below this a worker cannot even import numpy (measured: 64 MiB fails, 128 MiB starts).
-MIN_WORKER_MEMORY = 256 << 20
+MIN_WORKER_MEMORY = 128 << 20
 
 
 def _memory_limit(value: str, workers: int) -> int:
@@ -285,6 +285,7 @@ def check(
         follow_symlinks=follow_symlinks,
     )
     unreadable_folders: dict[str, str] = {}
+    others: list[str] = []
     files = sorted(  # one record per path, in report order (so jsonl can stream in it)
         set(
             discover(
@@ -292,9 +293,19 @@ def check(
                 selection,
                 warn=lambda m: click.echo(f"meshcheck: warning: {_printable(m)}", err=True),
                 unreadable=unreadable_folders.__setitem__,
+                other_meshes=others.append,
             )
         )
     )
+    if others and not quiet:
+        kinds = sorted({os.path.splitext(p)[1].lower() for p in others})
+        names = ", ".join(_printable(p) for p in sorted(others)[:5])
+        click.echo(
+            f"meshcheck: warning: {len(others)} mesh file{'s' if len(others) != 1 else ''} "
+            f"of a format meshcheck does not read ({' '.join(kinds)}) skipped: {names}"
+            + (", …" if len(others) > 5 else ""),
+            err=True,
+        )
     if not files and not unreadable_folders:
         click.echo("meshcheck: warning: no mesh files (.stl .obj .ply .off) found", err=True)
     try:
@@ -311,6 +322,12 @@ def check(
         from meshcheck.cache import default_dir
 
         cache_dir = default_dir()
+    if cache_dir and not no_cache and not quiet:
+        from meshcheck.cache import refusal
+
+        why = refusal(cache_dir)
+        if why:
+            click.echo(f"meshcheck: warning: result cache not used: {_printable(why)}", err=True)
     if executor == "dask" and not scheduler:
         raise click.UsageError("--executor dask needs --scheduler ADDRESS")
     jobs = jobs or conf.get("jobs") or default_jobs()

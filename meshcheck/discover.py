@@ -15,6 +15,13 @@ from dataclasses import dataclass
 
 from meshcheck.io import MESH_EXTENSIONS
 
+#: mesh formats meshcheck does not read (yet): found in a folder, they are counted and named
+#: in a warning instead of passing without a word
+OTHER_MESH_EXTENSIONS = (
+    ".3mf", ".glb", ".gltf", ".amf", ".fbx", ".dae", ".3ds", ".step", ".stp", ".iges",
+    ".igs", ".wrl", ".x3d", ".usd", ".usda", ".usdc", ".usdz", ".blend",
+)  # fmt: skip
+
 
 @dataclass(frozen=True)
 class Selection:
@@ -36,8 +43,11 @@ def discover(
     selection: Selection = Selection(),
     warn: Callable[[str], None] = lambda message: None,
     unreadable: Callable[[str, str], None] | None = None,
+    other_meshes: Callable[[str], None] | None = None,
 ) -> Iterator[str]:
     """Expand folders into their mesh files (sorted per folder argument); files pass as given.
+
+    Files of mesh formats meshcheck does not read are passed to `other_meshes`.
 
     A folder that cannot be listed (permissions, a path too long) is reported to `unreadable`
     as (folder, reason): the user asked for what is in it, so it becomes an error record,
@@ -48,7 +58,7 @@ def discover(
             yield path
             continue
         found = []
-        for full in _walk(path, selection.follow_symlinks, warn, unreadable):
+        for full in _walk(path, selection.follow_symlinks, warn, unreadable, other_meshes):
             rel = os.path.relpath(full, path).replace(os.sep, "/")
             if exclude is not None and exclude.match_file(rel):
                 continue
@@ -63,6 +73,7 @@ def _walk(
     follow: bool,
     warn: Callable[[str], None],
     unreadable: Callable[[str, str], None] | None = None,
+    other_meshes: Callable[[str], None] | None = None,
 ) -> Iterator[str]:
     def cannot(folder: str, what: str, error: OSError) -> None:
         reason = f"cannot {what} folder ({error.strerror or error})"
@@ -98,6 +109,8 @@ def _walk(
                     stack.append(entry.path)
                     continue
                 if not entry.name.lower().endswith(MESH_EXTENSIONS):
+                    if other_meshes and entry.name.lower().endswith(OTHER_MESH_EXTENSIONS):
+                        other_meshes(entry.path)
                     continue
                 mode = entry.stat(follow_symlinks=follow).st_mode
             except OSError:

@@ -8,13 +8,14 @@ outward shell is simply more solid (the winding number is 2 there); and a shell 
 wound only where it makes the winding number negative — an inverted outer shell, or any shell
 inside such a region.
 
-`plan` finds which shell encloses which (bounding boxes, then ray parity of sample points),
+`plan` finds which shell encloses which (bounding boxes; an edge-triangle crossing test; then
+the ray parity of one point),
 and chooses for each shell the sign that makes every winding number non-negative while
 leaving the solid unchanged: with w the winding number around a shell (the sum of the signs
 of the shells enclosing it) and s its sign, the new sign is s when w > 0, +1 when w = 0 and
 −s when w < 0. Then every region's new winding number is the absolute value of its old one,
-so the nonzero rule fills exactly what it filled before. Shells that may cross each other
-(sample points both inside and outside) are never flipped, nor is anything nested with them:
+so the nonzero rule fills exactly what it filled before. Shells that may cross each other (an
+edge of one through a face of the other) are never flipped, nor is anything nested with them:
 flipping there could change the solid.
 """
 
@@ -27,7 +28,6 @@ import numpy as np
 # an arbitrary direction, so rays almost surely miss edges and vertices
 _RAY = np.array([0.8497596, 0.4172531, 0.3223917])
 _MAX_PAIRS = 2_000_000  # bounding-box pairs examined before giving up on nesting
-_SAMPLES = 16  # face centroids of a shell tested against another shell
 
 
 @dataclass(frozen=True)
@@ -102,9 +102,9 @@ def _relations(
     low: np.ndarray,
     high: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(encloses, tangled) over the solid shells `ids`: encloses[a, b] when every sample of
-    shell a is inside shell b (and a's box inside b's); tangled[a] when some shell's samples
-    fall both inside and outside another (they may cross)."""
+    """(encloses, tangled) over the solid shells `ids`: encloses[a, b] when shell a lies inside
+    shell b; tangled[a] when shell a may cross another shell (an edge of one passes through a
+    face of the other, or the pair is too big to test)."""
     n = ids.size
     encloses = np.zeros((n, n), dtype=bool)
     tangled = np.zeros(n, dtype=bool)
@@ -113,26 +113,52 @@ def _relations(
         hi[:, None, :] >= lo[None, :, :]
     ).all(axis=2)
     np.fill_diagonal(overlap, False)
-    samples = [_samples(corners[face_component == c]) for c in ids]
-    triangles: dict[int, np.ndarray] = {}
-    for a, b in zip(*np.nonzero(overlap), strict=True):
-        if b not in triangles:
-            triangles[b] = corners[face_component == ids[b]]
-        inside = np.array([_inside(p, triangles[b]) for p in samples[a]])
-        if inside.all():
-            if (lo[a] >= lo[b]).all() and (hi[a] <= hi[b]).all():
-                encloses[a, b] = True
-            else:
-                tangled[a] = tangled[b] = True  # inside by rays, outside by box: crossing
-        elif inside.any():
+    shells = {int(k): corners[face_component == ids[k]] for k in np.flatnonzero(overlap.any(1))}
+    for a, b in zip(*np.nonzero(np.triu(overlap)), strict=True):
+        if _cross(shells[a], shells[b]) or _cross(shells[b], shells[a]):
             tangled[a] = tangled[b] = True
+            continue
+        # two closed surfaces that do not cross are nested or apart: one point decides
+        if _inside(shells[a][0].mean(axis=0), shells[b]):
+            encloses[a, b] = True
+        elif _inside(shells[b][0].mean(axis=0), shells[a]):
+            encloses[b, a] = True
     return encloses, tangled
 
 
-def _samples(triangles: np.ndarray) -> np.ndarray:
-    """Up to `_SAMPLES` face centroids spread over a shell (the first face's among them)."""
-    pick = np.unique(np.linspace(0, triangles.shape[0] - 1, _SAMPLES).astype(np.int64))
-    return triangles[pick].mean(axis=1)
+_MAX_TESTS = 20_000_000  # segment-triangle tests for one pair of shells before assuming a cross
+
+
+def _cross(edges_of: np.ndarray, faces_of: np.ndarray) -> bool:
+    """Whether an edge of the first shell's triangles passes through a triangle of the second
+    (True too when the pair is too large to test: then it may)."""
+    p = edges_of.reshape(-1, 3)
+    q = np.roll(edges_of, -1, axis=1).reshape(-1, 3)
+    if p.shape[0] * faces_of.shape[0] > _MAX_TESTS:
+        return True
+    step = max(1, _MAX_TESTS // 20 // max(1, faces_of.shape[0]))
+    for start in range(0, p.shape[0], step):  # chunks bound the (segments, triangles) arrays
+        if _segments_hit(p[start : start + step], q[start : start + step], faces_of):
+            return True
+    return False
+
+
+def _segments_hit(p: np.ndarray, q: np.ndarray, triangles: np.ndarray) -> bool:
+    """Any segment p→q meeting any triangle (Möller–Trumbore, all pairs at once)."""
+    with np.errstate(all="ignore"):
+        v0 = triangles[:, 0]
+        e1, e2 = triangles[:, 1] - v0, triangles[:, 2] - v0
+        d = (q - p)[:, None, :]
+        h = np.cross(d, e2[None])
+        a = np.einsum("ijk,jk->ij", h, e1)
+        f = 1.0 / a
+        s = p[:, None, :] - v0[None]
+        u = f * np.einsum("ijk,ijk->ij", s, h)
+        qv = np.cross(s, e1[None])
+        v = f * np.einsum("ijk,ijk->ij", d, qv)
+        t = f * np.einsum("ijk,jk->ij", qv, e2)
+        hit = (np.abs(a) > 1e-300) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
+    return bool(hit.any())
 
 
 def _inside(point: np.ndarray, triangles: np.ndarray) -> bool:

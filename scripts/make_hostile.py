@@ -199,6 +199,17 @@ def garbage(size: int, seed: int) -> bytes:
     return b"\x8f\x01" + data[2:]  # never starts with a keyword or a BOM
 
 
+def zip_archive(name: str, data: bytes) -> bytes:
+    """A one-member ZIP (stored, fixed date): what a 3MF print job looks like from outside."""
+    import io
+    import zipfile
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as archive:
+        archive.writestr(zipfile.ZipInfo(name, date_time=(2026, 1, 1, 0, 0, 0)), data)
+    return buffer.getvalue()
+
+
 def _cube_mixed() -> tuple[tuple[int, ...], ...]:
     """The cube with three faces as quads and three split into two triangles each."""
     faces: list[tuple[int, ...]] = []
@@ -979,6 +990,30 @@ def cases() -> list[Case]:
         ),
         # empty files
         Case("empty.stl", "0 bytes", b"", "error", "MC002", message=("empty",)),
+        Case(
+            "zip_named.stl",
+            "a ZIP archive (a 3MF's packaging) renamed .stl",
+            zip_archive("3D/3dmodel.model", b"<model unit='millimeter'/>"),
+            "error",
+            "MC007",
+            message=("ZIP archive", "3MF", "named .stl"),
+        ),
+        Case(
+            "glb_named.obj",
+            "a binary glTF header renamed .obj",
+            b"glTF" + struct.pack("<II", 2, 28) + struct.pack("<I4s", 8, b"JSON") + b"{}      ",
+            "error",
+            "MC007",
+            message=("binary glTF", "named .obj"),
+        ),
+        Case(
+            "ply_named.stl",
+            "a valid ASCII PLY tetrahedron renamed .stl",
+            ply_ascii(),
+            "error",
+            "MC007",
+            message=("a PLY file named .stl", "rename it .ply"),
+        ),
         Case("empty.obj", "0 bytes", b"", "error", "MC002", message=("empty",)),
         Case("empty.ply", "0 bytes", b"", "error", "MC002", message=("empty",)),
         Case("empty.off", "0 bytes", b"", "error", "MC002", message=("empty",)),

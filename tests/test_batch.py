@@ -259,3 +259,30 @@ def test_reports_get_the_usual_file_mode(tmp_path) -> None:
     finally:
         os.umask(old)
     assert (tmp_path / "r.txt").stat().st_mode & 0o777 == 0o644
+
+
+def test_a_crashing_worker_prints_no_fault_dump(tmp_path) -> None:
+    import subprocess
+    import sys
+
+    folder = sample_folder(tmp_path, ("torus.obj",))
+    shutil.copy(FIXTURES / "torus.obj", folder / "crash.obj")
+    script = (
+        "import os, signal, meshcheck.runner as r\n"
+        "real = r._analyse\n"
+        "def crash(path, options, data=None):\n"
+        "    if path.endswith('crash.obj'):\n"
+        "        os.kill(os.getpid(), signal.SIGSEGV)\n"
+        "    return real(path, options, data)\n"
+        "r._analyse = crash\n"
+        "from meshcheck.cli import main\n"
+        "main()\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-X", "faulthandler", "-c", script, "check", "--no-cache", str(folder)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 1 and "MC014" in result.stdout, result.stdout + result.stderr
+    assert "Fatal Python error" not in result.stderr, result.stderr

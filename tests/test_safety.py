@@ -22,7 +22,7 @@ from meshcheck import safe_write
 from meshcheck.cli import main
 from meshcheck.repair import engines
 from meshcheck.repair.command import fix
-from tests.conftest import FIXTURES
+from tests.conftest import FIXTURES, split_runner
 
 REPAIR = FIXTURES / "repair"
 
@@ -264,7 +264,7 @@ def test_a_pyproject_with_a_bad_tool_table_found_upward_is_a_config_error(tmp_pa
 
 def test_a_memory_limit_no_worker_can_start_under_is_refused() -> None:
     code, out = check("--max-memory", "5", str(FIXTURES / "torus.obj"))
-    assert code == 2 and "below the 256 MiB" in out
+    assert code == 2 and "below the 128 MiB" in out
     assert check("--max-memory", "0", str(FIXTURES / "torus.obj"))[0] == 0
 
 
@@ -328,3 +328,25 @@ def test_bidi_controls_are_printed_escaped() -> None:
     assert printable("part\u202egpj.stl") == "part\\u202egpj.stl"
     assert printable("a\u2066b\u2069") == "a\\u2066b\\u2069"
     assert printable("été ✓") == "été ✓"
+
+
+def test_mesh_files_of_other_formats_in_a_folder_are_named(tmp_path) -> None:
+    shutil.copy(FIXTURES / "torus.obj", tmp_path / "torus.obj")
+    for name in ("job.3mf", "asset.glb", "notes.txt"):
+        (tmp_path / name).write_bytes(b"x")
+    result = split_runner().invoke(main, ["check", "--no-cache", str(tmp_path)])
+    assert result.exit_code == 0
+    assert (
+        "2 mesh files of a format meshcheck does not read (.3mf .glb) skipped: "
+        f"{tmp_path / 'asset.glb'}, {tmp_path / 'job.3mf'}" in result.stderr
+    )
+    assert "notes.txt" not in result.stderr
+
+
+def test_a_binary_stl_whose_header_starts_like_a_zip_is_still_an_stl(tmp_path) -> None:
+    data = (FIXTURES / "tetrahedron.stl").read_bytes()
+    stl = tmp_path / "odd_header.stl"
+    stl.write_bytes(b"PK\x03\x04" + data[4:])
+    code, out = check("--format", "json", str(stl))
+    assert code == 0
+    assert json.loads(out)["files"][0]["status"] == "ok"

@@ -10,6 +10,7 @@ between the check and the read cannot hang the run; nothing but the named file i
 from __future__ import annotations
 
 import os
+import re
 import stat
 from collections.abc import Callable
 from typing import TYPE_CHECKING
@@ -116,7 +117,37 @@ def load_bytes(path: str, data: bytes, max_faces: int | None = None) -> Mesh:
     reader = reader_for(path)
     if not data:
         raise MeshReadError("MC002", "the file is empty (0 bytes)")
+    misnamed = sniff_misnamed(path, data)
+    if misnamed:
+        kind, hint = misnamed
+        ext = os.path.splitext(path)[1]
+        raise MeshReadError("MC007", f"this is {kind} named {ext}{hint}")
     return reader(data, max_faces=max_faces)
+
+
+def sniff_misnamed(path: str, data: bytes) -> tuple[str, str] | None:
+    """(what the content says the file is, a hint) when that contradicts its extension.
+
+    Why: a 3MF renamed `.stl` read as a binary STL is "truncated, declaring 3262008276
+    triangles" — true of the bytes, useless to the user. Only unambiguous signatures count,
+    and a binary STL whose size matches its count is an STL whatever its header says."""
+    ext = os.path.splitext(path)[1].lower()
+    head = data[:16]
+    if head.startswith(b"PK\x03\x04"):
+        kind = "a ZIP archive (a 3MF print job?)", ", not a mesh format meshcheck reads yet"
+    elif head.startswith(b"glTF"):
+        kind = "a binary glTF (GLB) file", ", not a mesh format meshcheck reads yet"
+    elif ext != ".ply" and re.match(rb"ply[ \t]*[\r\n]", head):
+        kind = "a PLY file", ": rename it .ply"
+    elif ext not in (".off",) and re.match(rb"(ST)?C?N?4?n?OFF[ \t\r\n]", head):
+        kind = "an OFF file", ": rename it .off"
+    else:
+        return None
+    if ext == ".stl" and len(data) >= 84:
+        declared = int.from_bytes(data[80:84], "little")
+        if 84 + 50 * declared == len(data):
+            return None
+    return kind
 
 
 def refuse_faces(count: int, max_faces: int | None, what: str = "faces") -> None:
