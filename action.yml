@@ -34,7 +34,7 @@ runs:
       env:
         MESHCHECK_VERSION: ${{ inputs.version }}
       run: |
-        if [ -n "$MESHCHECK_VERSION" ]; then spec="meshcheck-cli==$MESHCHECK_VERSION"; else spec="meshcheck-cli"; fi
+        if [ -n "$MESHCHECK_VERSION" ]; then spec="meshcheck-cli[fast]==$MESHCHECK_VERSION"; else spec="meshcheck-cli[fast]"; fi
         python -m pip install --quiet -- "$spec"
     - name: Run meshcheck
       id: run

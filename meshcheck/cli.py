@@ -164,6 +164,11 @@ def main() -> None:
 @click.option("--exclude", multiple=True, help="Skip files matching these gitignore-style globs.")
 @click.option("--follow-symlinks", is_flag=True, help="Follow symlinks when walking folders.")
 @click.option(
+    "--force-exclude",
+    is_flag=True,
+    help="Apply exclude to files named on the command line too (for pre-commit and editors).",
+)
+@click.option(
     "--config",
     "config_path",
     type=click.Path(dir_okay=False, exists=True),
@@ -226,6 +231,7 @@ def check(
     include,
     exclude,
     follow_symlinks,
+    force_exclude,
     config_path,
     isolated,
     baseline,
@@ -283,6 +289,11 @@ def check(
         include=tuple(include) or conf.get("include", ()),
         exclude=tuple(exclude) or conf.get("exclude", ()),
         follow_symlinks=follow_symlinks,
+        # a config's globs are relative to the config's folder (as ruff's are), like its
+        # per-file-ignores and expect globs; command-line globs to the folder walked
+        include_root=None if include else config.primary.root_or_none,
+        exclude_root=None if exclude else config.primary.root_or_none,
+        force_exclude=force_exclude,
     )
     unreadable_folders: dict[str, str] = {}
     others: list[str] = []

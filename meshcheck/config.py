@@ -38,6 +38,11 @@ class Config:
     def root(self) -> str:
         return os.path.dirname(os.path.abspath(self.path)) if self.path else os.getcwd()
 
+    @property
+    def root_or_none(self) -> str | None:
+        """The config's folder, or None without a config file."""
+        return os.path.dirname(os.path.abspath(self.path)) if self.path else None
+
     def options_for(
         self, path: str, base: CheckOptions, fixed: frozenset[str] = frozenset()
     ) -> CheckOptions:
@@ -243,7 +248,26 @@ def load_config(path: str | None) -> Config:
             if key in table and not isinstance(table[key], bool):
                 raise ConfigError(f"{where}: expect {glob!r}: {key} must be true or false")
         expectations.append((str(glob), dict(table)))
+    _expectations_are_checked(values, expectations, where)
     return Config(path, values, per_file, tuple(expectations))
+
+
+#: the check each `expect` key is judged by: an expectation whose check is not selected
+#: would never fire, so the config says something it does not do
+_EXPECT_CHECKS = {"genus": "MC203", "components": "MC405"}
+
+
+def _expectations_are_checked(
+    values: dict[str, Any], expectations: list[tuple[str, dict[str, Any]]], where: str
+) -> None:
+    options = CheckOptions(select=values.get("select", ()), ignore=values.get("ignore", ()))
+    for glob, table in expectations:
+        for key, code in _EXPECT_CHECKS.items():
+            if key in table and not options.is_selected(code):
+                raise ConfigError(
+                    f"{where}: expect {glob!r}: {key} is checked by {code}, which select/ignore "
+                    f"switch off, so it would never fire (select {code[:3]} or {code})"
+                )
 
 
 def _codes(value: Any, where: str) -> tuple[str, ...]:

@@ -25,9 +25,16 @@ OTHER_MESH_EXTENSIONS = (
 
 @dataclass(frozen=True)
 class Selection:
+    """Which files of a walk count. Globs match paths relative to their root (a config's
+    folder) or, without one, to the folder walked; `force_exclude` applies `exclude` to files
+    named directly too (relative to the working folder without a root)."""
+
     include: tuple[str, ...] = ()
     exclude: tuple[str, ...] = ()
     follow_symlinks: bool = False
+    include_root: str | None = None
+    exclude_root: str | None = None
+    force_exclude: bool = False
 
 
 def _spec(patterns: tuple[str, ...]):
@@ -53,16 +60,27 @@ def discover(
     as (folder, reason): the user asked for what is in it, so it becomes an error record,
     never a silent skip (without the callback it is a warning)."""
     include, exclude = _spec(selection.include), _spec(selection.exclude)
+
+    def relative(full: str, root: str | None, walked: str) -> str:
+        base = os.path.abspath(root) if root else os.path.abspath(walked)
+        return os.path.relpath(os.path.abspath(full), base).replace(os.sep, "/")
+
     for path in paths:
         if not os.path.isdir(path):
+            named_rel = relative(path, selection.exclude_root, os.getcwd())
+            if selection.force_exclude and exclude is not None and exclude.match_file(named_rel):
+                continue
             yield path
             continue
         found = []
         for full in _walk(path, selection.follow_symlinks, warn, unreadable, other_meshes):
-            rel = os.path.relpath(full, path).replace(os.sep, "/")
-            if exclude is not None and exclude.match_file(rel):
+            if exclude is not None and exclude.match_file(
+                relative(full, selection.exclude_root, path)
+            ):
                 continue
-            if include is not None and not include.match_file(rel):
+            if include is not None and not include.match_file(
+                relative(full, selection.include_root, path)
+            ):
                 continue
             found.append(full)
         yield from sorted(found)

@@ -414,3 +414,23 @@ def test_manifold_engine_collapses_a_zero_area_face(tmp_path) -> None:
     assert code == 0 and report["proof"]["fixed"] == ["MC501"]
     step = next(s for s in report["steps"] if s["name"] == "manifold-cleanup")
     assert step["status"] == "applied"
+
+
+def test_fix_without_the_repair_extra_says_how_to_install_it(tmp_path, monkeypatch) -> None:
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util,
+        "find_spec",
+        lambda name, *a: None if name in ("pymeshlab", "manifold3d") else real(name, *a),
+    )
+    source = str(REPAIR / "flipped_face.ply")
+    out = tmp_path / "out.ply"
+    result = CliRunner().invoke(fix, [source, "-o", str(out)])
+    assert result.exit_code == 2 and "pip install 'meshcheck-cli[repair]'" in result.output
+    assert "--no-verify" in result.output and not out.exists()
+    result = CliRunner().invoke(fix, [source, "-o", str(out), "--no-verify", "--close-holes", "4"])
+    assert result.exit_code == 2 and "--no-verify" not in result.output.split("installed")[1]
+    code, report = run(source, "-o", str(out), "--no-verify")  # the default steps need no engine
+    assert code == 0 and report["written"] and report["proof"]["fixed"] == ["MC402"]

@@ -160,6 +160,14 @@ def fix(
             f"{input_path + '.orig'!r} exists; it was not touched (--force replaces it)"
         )
 
+    _require_engines(
+        verify=verify,
+        pymeshlab_steps=bool(
+            close_holes or repair_non_manifold or remove_small_components or keep_largest
+        )
+        or weld_tolerance is not None,
+        manifold_steps=engine == "manifold",
+    )
     from meshcheck.repair.engines import Limits
     from meshcheck.repair.pipeline import FixOptions, FixRequest, run_fix
     from meshcheck.repair.render import to_json, to_text
@@ -200,3 +208,24 @@ def fix(
         report = error_report(request, "MC090", f"internal error: {type(error).__name__}: {error}")
     click.echo(to_json(report) if fmt == "json" else to_text(report), nl=False)
     sys.exit(report.exit_code)
+
+
+def _require_engines(verify: bool, pymeshlab_steps: bool, manifold_steps: bool) -> None:
+    """Exit 2 with the install command when a step or the second opinions need an engine that
+    is not installed (the engines are the `repair` extra; the default steps need none)."""
+    import importlib.util
+
+    def missing(name: str) -> bool:
+        return importlib.util.find_spec(name) is None
+
+    needed = []
+    if (pymeshlab_steps or verify) and missing("pymeshlab"):
+        needed.append("pymeshlab")
+    if (manifold_steps or verify) and missing("manifold3d"):
+        needed.append("manifold3d")
+    if needed:
+        hint = "" if pymeshlab_steps or manifold_steps else " (or --no-verify: default steps only)"
+        raise click.UsageError(
+            f"the repair engines are not installed ({', '.join(needed)}): "
+            f"pip install 'meshcheck-cli[repair]'{hint}"
+        )
