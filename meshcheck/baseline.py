@@ -76,8 +76,21 @@ def apply(reports: Sequence[Any], baseline: dict[str, dict[str, int]]) -> list[A
         for finding in report.findings:
             totals[finding.code] = totals.get(finding.code, 0) + finding.count
         kept = tuple(f for f in report.findings if totals[f.code] > known.get(f.code, 0))
+        hidden = len(report.findings) - len(kept)
+        # the verdict describes the mesh; say that what it names is known, not new
+        verdict = report.verdict + (
+            f" — {hidden} known finding{'s' if hidden != 1 else ''} in the baseline"
+            if hidden
+            else ""
+        )
         if report.error and report.error["code"] in known:
-            out.append(replace(report, findings=kept, baselined_error=True))
+            out.append(replace(report, findings=kept, baselined_error=True, verdict=verdict))
         else:
-            out.append(replace(report, findings=kept))
+            out.append(replace(report, findings=kept, verdict=verdict))
     return out
+
+
+def suppressed(before: Sequence[Any], after: Sequence[Any]) -> int:
+    """How many findings (and unreadable-file errors) a baseline took out of a run."""
+    count = sum(len(r.findings) for r in before) - sum(len(r.findings) for r in after)
+    return count + sum(1 for r in after if getattr(r, "baselined_error", False))

@@ -411,9 +411,14 @@ def check(
         reports = sorted([*reports, *extra], key=lambda r: r.path)
     if write_baseline:
         _write_atomic(write_baseline, baseline_module.dump(reports))
+    hidden = None
     if known is not None:
-        reports = baseline_module.apply(reports, known)
+        applied = baseline_module.apply(reports, known)
+        hidden = baseline_module.suppressed(reports, applied)
+        reports = applied
     summary = summarize(reports, options.fail_severity)
+    if hidden is not None:
+        summary["baselined"] = hidden
     use_color = _want_color(color, output)
     if stream:
         stream.finish(summary)

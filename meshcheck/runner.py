@@ -354,6 +354,11 @@ def verdict(stats: dict[str, Any], findings: Iterable[Finding], open_paths: int 
         problems.append(f"{faces} wound inconsistently" if flip else "inconsistent winding")
     if "MC403" in codes:
         problems.append("inside out")
+    said = {"MC101", "MC102", "MC103", "MC301", "MC401", "MC402", "MC403"}
+    for f in findings:  # other errors (NaN coordinates, an expectation unmet) are named too
+        if f.severity == Severity.ERROR and f.code not in said:
+            problems.append(f"{f.name} ({f.code})")
+            said.add(f.code)
     comps = stats["components"]
     shells = f"{comps} component" + ("" if comps == 1 else "s")
     if not problems:

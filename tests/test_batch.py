@@ -137,10 +137,14 @@ def test_baseline_reports_only_new_or_worse(tmp_cwd) -> None:
     assert recorded["files"]["meshes/fin.obj"] == {"MC101": 6, "MC102": 1, "MC201": 5}
     code, out = run("check", "--baseline", "base.json", "--no-cache", "meshes")
     assert code == 0, out
+    known = sum(sum(1 for _ in codes) for codes in recorded["files"].values())
+    assert f"; {known} known findings suppressed by the baseline" in out
+    assert "1 non-manifold edge" in out and "— 3 known findings in the baseline" in out  # fin
     shutil.copy(FIXTURES / "bowtie.obj", folder / "new.obj")
     code, out = run("check", "--format", "json", "--baseline", "base.json", "--no-cache", "meshes")
     records = files_of(out)
     assert code == 1 and records["new.obj"]["findings"] and not records["fin.obj"]["findings"]
+    assert json.loads(out)["summary"]["baselined"] == known
 
 
 def test_cache_hit_miss_and_corruption(tmp_path, monkeypatch) -> None:

@@ -53,8 +53,11 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     expected = 2 * np.pi * chi
     tolerance = 1e-9 * (3 * topo.n_faces) + 1e-9
     if not np.isfinite(defect) or abs(defect - expected) > tolerance:
+        # shown to the tolerance: digits below it are rounding noise, not information
+        places = max(0, int(-np.floor(np.log10(tolerance / np.pi))))
+        shown = round(defect / np.pi, places) + 0.0  # + 0.0 turns -0.0 into 0.0
         yield Diagnostic(
             1,
-            f"Σ angle defects = {defect / np.pi:.6g}π but 2πχ = {2 * chi}π (χ = {chi}): the "
+            f"Σ angle defects = {shown:.{min(places, 12)}g}π but 2πχ = {2 * chi}π (χ = {chi}): the "
             "input is not a clean surface (zero-area faces or non-manifold fans)",
         )

@@ -256,11 +256,15 @@ def _pymeshlab_record(name, params, record, split: bool, n_copies: int) -> StepR
         closed = b["number_holes"] - a["number_holes"]
         added = a["faces_number"] - b["faces_number"]
         changes.update(holes_closed=closed, faces_added=added)
-        parts.append(
+        said = (
             f"closed {closed} of {b['number_holes']} holes (holes of up to {params['max_edges']} "
             f"boundary edges are tried; a patch that would cut the surface is refused), "
-            f"{added} faces added; {a['number_holes']} holes remain"
+            f"{added} faces added, boundary edges {b['boundary_edges']} → {a['boundary_edges']}; "
+            f"{a['number_holes']} holes remain"
         )
+        if closed <= 0 and added > 0:
+            said += " (the faces added patched part of a hole but closed none)"
+        parts.append(said)
     elif name == "repair-non-manifold":
         parts.append(
             f"non-manifold edges {b['non_two_manifold_edges']} → {a['non_two_manifold_edges']}, "
@@ -408,7 +412,7 @@ def _write_and_prove(
         steps=tuple(steps),
         proof=proof,
         verifier=verifier,
-        kept=encoded.kept,
+        kept=encoded.kept + _material_notes(state, request, target),
         dropped=encoded.dropped,
         error=None,
         blocked=blocked,
@@ -456,3 +460,24 @@ def _verdict(
     if not proof.fixed:
         return f"nothing to repair: the output passes ({counts}); {where}"
     return f"repaired: {counts}; {where}"
+
+
+def _material_notes(state: Any, request: FixRequest, target: str) -> tuple[str, ...]:
+    """What OUT's `mtllib` lines need beside it: a material file the input's folder has and
+    OUT's folder lacks is named (fix never copies files the mesh only refers to)."""
+    mtllib = state.extras.mtllib
+    if not mtllib or request.output_format != "obj":
+        return ()
+    source = os.path.dirname(os.path.abspath(request.input))
+    out = os.path.dirname(os.path.abspath(target))
+    notes = []
+    for line in mtllib:
+        for name in line.split()[1:]:
+            text = name.decode("utf-8", "replace")
+            if os.path.isabs(text) or source == out:
+                continue
+            if os.path.isfile(os.path.join(source, text)) and not os.path.exists(
+                os.path.join(out, text)
+            ):
+                notes.append(f"mtllib {text}: copy it from {source} beside OUT (fix does not)")
+    return tuple(notes)

@@ -49,7 +49,13 @@ def _stats_line(stats: dict[str, Any]) -> str:
     parts = [
         f"V={stats['vertices']}",
         f"E={stats['edges']}",
-        f"F={stats['faces']}",
+        f"F={stats['faces']}"
+        # χ counts the non-degenerate faces: say which F it uses, so V − E + F adds up
+        + (
+            f" ({stats['faces'] - stats['degenerate_faces']} in χ)"
+            if stats.get("degenerate_faces")
+            else ""
+        ),
         f"χ={stats['euler_characteristic']}",
         f"genus={'—' if stats['genus'] is None else stats['genus']}",
         f"components={stats['components']}",
@@ -133,8 +139,13 @@ def _summary_line(summary: dict[str, Any], options: Any) -> str:
     n = summary["files"]
     sev = summary["findings_by_severity"]
     defective = summary["analysed"] - summary["clean"]
+    known = (
+        f"; {summary['baselined']} known findings suppressed by the baseline"
+        if summary.get("baselined")
+        else ""
+    )
     return (
         f"{n} file{'s' if n != 1 else ''}: {summary['clean']} clean, {defective} with findings, "
         f"{summary['errors']} unreadable; {sev['error']} errors, {sev['warning']} warnings, "
-        f"{sev['info']} info; {summary['failing']} failing at --fail-on {options.fail_on}"
+        f"{sev['info']} info; {summary['failing']} failing at --fail-on {options.fail_on}" + known
     )
