@@ -83,7 +83,7 @@ def main() -> None:
 
 
 @main.command()
-@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True))
+@click.argument("paths", nargs=-1, required=True, type=click.Path())
 @click.option(
     "--format",
     "fmt",
@@ -255,10 +255,18 @@ def check(
         raise click.UsageError("--no-weld and --weld-tolerance contradict each other")
     if weld_tolerance is not None and not weld_tolerance > 0:
         raise click.BadParameter("must be > 0", param_hint="--weld-tolerance")
+    unreadable_paths: dict[str, str] = {}  # paths asked for that cannot be read: records
     for path in paths:
-        mode = os.stat(path).st_mode
+        try:
+            mode = os.stat(path).st_mode
+        except FileNotFoundError:
+            raise click.UsageError(f"{path!r} does not exist") from None
+        except OSError as error:  # too long, a parent that cannot be searched…
+            unreadable_paths[path] = f"cannot read ({error.strerror or error})"
+            continue
         if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
             raise click.UsageError(f"{path!r} is not a regular file or folder")
+    paths = tuple(p for p in paths if p not in unreadable_paths)
 
     def options_from(values: dict) -> CheckOptions:
         """A config's values under the command line's flags (which always win)."""
@@ -295,7 +303,6 @@ def check(
         exclude_root=None if exclude else config.primary.root_or_none,
         force_exclude=force_exclude,
     )
-    unreadable_folders: dict[str, str] = {}
     others: list[str] = []
     files = sorted(  # one record per path, in report order (so jsonl can stream in it)
         set(
@@ -303,7 +310,7 @@ def check(
                 paths,
                 selection,
                 warn=lambda m: click.echo(f"meshcheck: warning: {_printable(m)}", err=True),
-                unreadable=unreadable_folders.__setitem__,
+                unreadable=unreadable_paths.__setitem__,
                 other_meshes=others.append,
             )
         )
@@ -317,7 +324,7 @@ def check(
             + (", …" if len(others) > 5 else ""),
             err=True,
         )
-    if not files and not unreadable_folders:
+    if not files and not unreadable_paths:
         click.echo("meshcheck: warning: no mesh files (.stl .obj .ply .off) found", err=True)
     try:
         for path in files:  # every file's own config, read before any work starts
@@ -398,12 +405,12 @@ def check(
         )
         sys.exit(exit_status(stop))
 
-    if unreadable_folders:  # folders the user asked for that could not be read: records
+    if unreadable_paths:  # folders the user asked for that could not be read: records
         from meshcheck.runner import error_report
 
         extra = [
             error_report(folder, "MC001", reason, options)
-            for folder, reason in sorted(unreadable_folders.items())
+            for folder, reason in sorted(unreadable_paths.items())
         ]
         if stream:
             for k, record in enumerate(extra):

@@ -350,3 +350,28 @@ def test_a_binary_stl_whose_header_starts_like_a_zip_is_still_an_stl(tmp_path) -
     code, out = check("--format", "json", str(stl))
     assert code == 0
     assert json.loads(out)["files"][0]["status"] == "ok"
+
+
+def test_a_named_path_that_cannot_be_read_is_an_error_record(tmp_path, monkeypatch) -> None:
+    import errno
+
+    target = tmp_path / "deep.obj"
+    shutil.copy(FIXTURES / "torus.obj", target)
+    real_stat = os.stat
+
+    def stat_(path, *args, **kwargs):
+        if os.fspath(path) == str(target):
+            raise OSError(errno.ENAMETOOLONG, "File name too long", str(path))
+        return real_stat(path, *args, **kwargs)
+
+    monkeypatch.setattr(os, "stat", stat_)
+    code, out = check("--format", "json", str(target), str(FIXTURES / "torus.obj"))
+    records = {f["path"]: f for f in json.loads(out)["files"]}
+    assert code == 1
+    assert records[str(target)]["error"] == {
+        "code": "MC001",
+        "message": "cannot read (File name too long)",
+    }
+    assert records[str(FIXTURES / "torus.obj")]["status"] == "ok"
+    code, out = check(str(tmp_path / "missing.obj"))
+    assert code == 2 and "does not exist" in out
