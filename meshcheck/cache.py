@@ -713,6 +713,7 @@ STATS: dict[str, Callable[[Any, str], None]] = {
     "unreferenced_vertices": _count,
     "duplicate_vertices": _count,
     "faces": _count,
+    "polygons": _count,
     "edges": _count,
     "boundary_edges": _count,
     "non_manifold_edges": _count,

@@ -199,6 +199,8 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     # an STL's faces are its corners in order: the welded faces are the weld map itself
     faces = welded.remap.reshape(-1, 3) if mesh.corner_soup else welded.remap[mesh.faces]
     clock.lap("weld")
+    if mesh.face_source is not None and any(int(n) >= 4 for n in mesh.source.polygon_sizes):
+        return _analyse_polygons(path, options, mesh, welded, faces, clock)
     degenerate = topology.degenerate_mask(faces)
     analysed = np.flatnonzero(~degenerate)
     tri = faces if analysed.size == faces.shape[0] else faces[analysed]
@@ -241,6 +243,94 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
         duplicate_faces=duplicate,
         zero_area=zero_area,
         file_vertex=file_vertex,
+    )
+    findings = tuple(sorted(_run_checks(ctx, options), key=_finding_order))
+    clock.lap("checks")
+    return FileReport(
+        path=path,
+        status="ok",
+        format=mesh.source.format,
+        stats=file_stats,
+        findings=findings,
+        source=_source_dict(mesh),
+        timings=clock.marks if options.timings else None,
+        verdict=verdict(file_stats, findings, int((~topo.loop_closed).sum())),
+    )
+
+
+def _analyse_polygons(
+    path: str, options: CheckOptions, mesh: Any, welded: Any, faces: Any, clock: Any
+) -> FileReport:
+    """A file with polygons of 4+ sides: topology on the polygons' sides (see
+    `meshcheck.polygons`), geometry on the fan triangles."""
+    import numpy as np
+
+    from meshcheck import geometry, stats, topology
+    from meshcheck.checks.base import Context
+    from meshcheck.polygons import build, real_degree
+
+    n_real = welded.n_welded
+    file_vertex = _first_file_vertex(welded.remap, n_real)
+    points_real = mesh.vertices[file_vertex]
+    shape = build(faces, mesh.face_source, n_real, points_real)
+    degenerate = topology.degenerate_mask(faces)  # fan triangles: geometry leaves them out
+    geo_faces = np.flatnonzero(~degenerate)
+    geo_tri = faces[geo_faces]
+    seen = np.zeros(n_real, dtype=bool)
+    seen[faces.reshape(-1)] = True
+    used_any = int(seen.sum())
+    topo = topology.build(shape.tri, n_real + shape.n_virtual)
+    clock.lap("topology")
+    used = np.zeros(n_real, dtype=bool)
+    used[geo_tri.reshape(-1)] = True
+    geom = geometry.measure(points_real, geo_tri, used)
+    with np.errstate(all="ignore"):
+        lengths = geom.edge_length
+        longest = np.maximum(np.maximum(lengths[:, 0], lengths[:, 1]), lengths[:, 2])
+        zero_area = 2 * geom.face_area <= options.zero_area_ratio * longest**2
+    if not geom.finite:
+        zero_area[:] = False
+    clock.lap("geometry")
+    duplicate = shape.first_tri[shape.duplicate_polygons]
+    duplicate = duplicate[duplicate >= 0]
+    fan_lead = np.flatnonzero(
+        np.concatenate(([True], mesh.face_source[1:] != mesh.face_source[:-1]))
+    )
+    degenerate_fans = fan_lead[shape.degenerate_polygons]
+    file_stats = stats.compute(
+        mesh,
+        welded,
+        topo,
+        geom,
+        int(shape.degenerate_polygons.size),
+        int(duplicate.size),
+        zero_area,
+        used_any,
+        n_real=n_real,
+        polygons=shape.n_polygons,
+        degree=real_degree(topo.edges, topo.vertex_degree, n_real),
+    )
+    polygon_of_fan = np.repeat(np.arange(fan_lead.size), np.diff(np.append(fan_lead, len(faces))))
+    tri_of_geo = shape.first_tri[polygon_of_fan[geo_faces]]
+    geo_component = np.where(tri_of_geo >= 0, topo.face_component[np.maximum(tri_of_geo, 0)], -1)
+    ctx = Context(
+        path=path,
+        mesh=mesh,
+        weld=welded,
+        topo=topo,
+        geom=geom,
+        options=options,
+        stats=file_stats,
+        analysed_faces=shape.fan_of_tri,
+        degenerate_faces=degenerate_fans,
+        duplicate_faces=duplicate,
+        zero_area=zero_area,
+        file_vertex=file_vertex,
+        geometry_faces=geo_faces,
+        geometry_component=geo_component,
+        points=np.concatenate([points_real, shape.virtual_points]),
+        n_real=n_real,
+        polygon_shape=shape,
     )
     findings = tuple(sorted(_run_checks(ctx, options), key=_finding_order))
     clock.lap("checks")

@@ -23,6 +23,7 @@ STAT_NAMES = (
     "unreferenced_vertices",
     "duplicate_vertices",
     "faces",
+    "polygons",
     "edges",
     "boundary_edges",
     "non_manifold_edges",
@@ -56,8 +57,15 @@ def compute(
     n_duplicate: int,
     zero_area: np.ndarray,
     vertices_used: int,
+    n_real: int | None = None,
+    polygons: int | None = None,
+    degree: np.ndarray | None = None,
 ) -> dict[str, Any]:
-    """Assemble the stats dict in STAT_NAMES order (`vertices_used`: welded, by any face)."""
+    """Assemble the stats dict in STAT_NAMES order (`vertices_used`: welded, by any face).
+
+    For a polygon mesh (`meshcheck.polygons`) the topology holds virtual vertices from
+    `n_real` on: edges to them are not edges of the file, `degree` is the real vertices'
+    degree, and `polygons` the polygon count."""
     file_used = np.zeros(mesh.vertices.shape[0], dtype=bool)
     if mesh.corner_soup:
         file_used[:] = True
@@ -70,14 +78,20 @@ def compute(
     closed = bool(topo.n_faces) and bool((topo.edge_count == 2).all())
     orientable = bool(topo.comp_orientable.all())
     consistent = topo.inconsistent_edges.size == 0
-    degree = topo.vertex_degree[analysed_used]
+    n_edges = topo.n_edges
+    if n_real is None:
+        degree = topo.vertex_degree[analysed_used]
+    else:
+        n_edges = int((topo.edges[:, 1] < n_real).sum())  # sides only, no virtual spokes
+        degree = degree[analysed_used[:n_real]] if degree is not None else degree
     pinch = int(((topo.vertex_fans > 1) & ~topo.vertex_on_nonmanifold_edge).sum())
     return {
         "vertices": int(vertices_used),
         "unreferenced_vertices": int((~file_used).sum()),
         "duplicate_vertices": int(weld.merged),
         "faces": int(mesh.faces.shape[0]),
-        "edges": topo.n_edges,
+        "polygons": int(mesh.faces.shape[0]) if polygons is None else int(polygons),
+        "edges": n_edges,
         "boundary_edges": int((topo.edge_count == 1).sum()),
         "non_manifold_edges": int((topo.edge_count > 2).sum()),
         "boundary_loops": int(topo.loop_sizes.size),

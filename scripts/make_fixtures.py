@@ -65,6 +65,7 @@ DEFAULT_OUT = ROOT / "fixtures"
 KEYS = (
     "vertices",
     "faces",
+    "polygons",
     "edges",
     "boundary_edges",
     "non_manifold_edges",
@@ -142,16 +143,22 @@ def clean_closed(
     genus: int = 0,
     file_vertices: int | None = None,
     volume_sign: int = 1,
+    polygons: int | None = None,
+    sides: int | None = None,
 ) -> Expected:
-    """Describe closed, consistently wound, simplicial 2-manifold(s) without defects.
+    """Describe closed, consistently wound 2-manifold(s) without defects.
 
-    Every edge is shared by exactly two triangles, so E = 3F/2; chi = V - E + F, and the hand
-    counts are checked against Euler-Poincare (chi = 2 * components - 2 * genus).
+    `f` counts triangles (after fan triangulation). For a polygon mesh give `polygons` and
+    their total `sides`: an edge is a polygon side, shared by exactly two polygons, so
+    E = sides / 2 and chi = V - E + polygons; for triangles E = 3F/2 and chi = V - E + F. The
+    hand counts are checked against Euler-Poincare (chi = 2 * components - 2 * genus).
     """
-    if (3 * f) % 2:
-        raise ValueError("a closed triangle surface has an even number of faces")
-    e = 3 * f // 2
-    chi = v - e + f
+    if polygons is None:
+        polygons, sides = f, 3 * f
+    if sides is None or sides % 2:
+        raise ValueError("a closed surface's polygon sides pair up: give an even `sides`")
+    e = sides // 2
+    chi = v - e + polygons
     if chi != 2 * components - 2 * genus:
         raise ValueError(f"{what}: hand counts give chi={chi}, inconsistent with the genus")
     n_file = v if file_vertices is None else file_vertices
@@ -159,6 +166,7 @@ def clean_closed(
         what,
         vertices=v,
         faces=f,
+        polygons=polygons,
         edges=e,
         boundary_edges=0,
         non_manifold_edges=0,
@@ -544,11 +552,7 @@ def stl_fixtures() -> Fixtures:
 def ply_off_fixtures() -> Fixtures:
     """PLY (ascii / binary LE / binary BE / mixed polygons) and OFF fixtures."""
     out: Fixtures = {}
-    cube = clean_closed(
-        "",
-        v=CUBE_V_COUNT,
-        f=CUBE_F_COUNT,
-    )
+    cube = clean_closed("", v=CUBE_V_COUNT, f=CUBE_F_COUNT, polygons=6, sides=24)
     xyz_float = [("float", "x"), ("float", "y"), ("float", "z")]
 
     def with_what(what: str, base: Expected) -> Expected:
@@ -579,7 +583,7 @@ def ply_off_fixtures() -> Fixtures:
     )
 
     # Square pyramid: base ring 0-3 (ccw from +z), apex 4.  1 quad + 4 triangles.
-    # V = 5, F = 2 + 4 = 6, E = 8 + 1 base diagonal = 9, chi = 2.
+    # V = 5, F = 2 + 4 = 6 triangles, 5 polygons of 16 sides: E = 8, chi = 5 - 8 + 5 = 2.
     pyr_v: list[Point] = [(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0), (1, 1, 2)]
     pyr_f: list[Polygon] = [reverse((0, 1, 2, 3))] + [(k, (k + 1) % 4, 4) for k in range(4)]
     flags = [(k + 1,) for k in range(len(pyr_f))]
@@ -598,6 +602,8 @@ def ply_off_fixtures() -> Fixtures:
             "an extra 'uchar flags' face property after the index list",
             v=5,
             f=6,
+            polygons=5,
+            sides=16,
         ),
     )
 
@@ -713,8 +719,9 @@ def simple_obj_fixtures() -> Fixtures:
     """OBJ fixtures with simple v/f lines."""
     out: Fixtures = {}
 
-    # Open box: the cube without its top quad.  V = 8, F = 10, E = 18 - 1 (top diagonal) = 17,
-    # chi = 1; the 4 top rim edges are the one boundary loop; genus (2 - 1 - 1) / 2 = 0.
+    # Open box: the cube without its top quad.  V = 8, 5 quads (F = 10 triangles), E = 12
+    # sides, chi = 8 - 12 + 5 = 1; the 4 top rim edges are the one boundary loop; genus
+    # (2 - 1 - 1) / 2 = 0.
     box_q = [q for q in CUBE_Q if q != (4, 5, 6, 7)]
     out["open_box.obj"] = (
         obj_text(CUBE_V, box_q, ["unit cube without its top quad"]),
@@ -722,11 +729,12 @@ def simple_obj_fixtures() -> Fixtures:
             "Unit cube missing its top quad: one 4-edge boundary loop",
             vertices=8,
             faces=10,
-            edges=17,
+            polygons=5,
+            edges=12,
             boundary_edges=4,
             non_manifold_edges=0,
             boundary_loops=1,
-            euler_characteristic=8 - 17 + 10,
+            euler_characteristic=8 - 12 + 5,
             components=1,
             genus=0,
             closed=False,
@@ -797,8 +805,8 @@ def simple_obj_fixtures() -> Fixtures:
     )
 
     # Two unit cubes [0,1]^3 and [1,2]x[1,2]x[0,1] sharing the edge (1,1,0)-(1,1,1), which is
-    # used by 2 triangles of each cube.  V = 8 + 8 - 2 = 14, F = 24, E = 18 + 18 - 1 = 35,
-    # chi = 3.  The cubes are connected through the shared edge: 1 component.
+    # a side of 2 quads of each cube.  V = 8 + 8 - 2 = 14, 12 quads (F = 24 triangles),
+    # E = 12 + 12 - 1 = 23, chi = 14 - 23 + 12 = 3.  Connected through the shared edge.
     second = translate(CUBE_V, (1, 1, 0))
     two_v = CUBE_V + [p for p in second if p not in ((1, 1, 0), (1, 1, 1))]
     index = {p: i for i, p in enumerate(two_v)}
@@ -809,11 +817,12 @@ def simple_obj_fixtures() -> Fixtures:
             "Two closed unit cubes sharing exactly one edge, used by 4 triangles",
             vertices=14,
             faces=24,
-            edges=35,
+            polygons=12,
+            edges=23,
             boundary_edges=0,
             non_manifold_edges=1,
             boundary_loops=0,
-            euler_characteristic=14 - 35 + 24,
+            euler_characteristic=14 - 23 + 12,
             components=1,
             genus=None,
             closed=False,
@@ -872,7 +881,14 @@ def simple_obj_fixtures() -> Fixtures:
 
     out["inverted_cube.obj"] = (
         obj_text(CUBE_V, [reverse(q) for q in CUBE_Q], ["unit cube wound inward"]),
-        clean_closed("Closed unit cube with all faces wound inward", v=8, f=12, volume_sign=-1),
+        clean_closed(
+            "Closed unit cube with all faces wound inward",
+            v=8,
+            f=12,
+            polygons=6,
+            sides=24,
+            volume_sign=-1,
+        ),
     )
 
     # Tetrahedron + exact copy of its first face.  V = 4, F = 5, E = 6; the copied face's 3
@@ -918,7 +934,7 @@ def simple_obj_fixtures() -> Fixtures:
     # implementation choice).
     degen = clean_closed("", v=4, f=4)
     degen.update(what="Closed tetrahedron plus one triangle 'f 1 1 2' with a repeated index")
-    degen.update(faces=5, degenerate_faces=1)
+    degen.update(faces=5, polygons=5, degenerate_faces=1)
     del degen["components"], degen["genus"]
     out["degenerate_face.obj"] = (
         obj_text(TET_V, [*TET_T, (0, 0, 1)], ["tetrahedron plus the degenerate face 1 1 2"]),
@@ -961,17 +977,23 @@ def simple_obj_fixtures() -> Fixtures:
 
     out["crlf_quads.obj"] = (
         obj_text(CUBE_V, CUBE_Q, ["unit cube, quads, CRLF line endings"], newline="\r\n"),
-        clean_closed("Unit cube as 6 outward quads with CRLF line endings", v=8, f=12),
+        clean_closed(
+            "Unit cube as 6 outward quads with CRLF line endings", v=8, f=12, polygons=6, sides=24
+        ),
     )
 
     # Pentagonal prism over a convex integer pentagon: 2 pentagons + 5 quads.
-    # V = 10, F = 2 * 3 + 5 * 2 = 16, E = 15 prism edges + 2 * 2 + 5 diagonals = 24, chi = 2.
+    # V = 10, F = 2 * 3 + 5 * 2 = 16 triangles, 7 polygons of 30 sides: E = 15, chi = 2.
     penta = [(0, 0), (2, 0), (3, 2), (1, 3), (-1, 2)]
     pr_v: list[Point] = [(x, y, 0) for x, y in penta] + [(x, y, 2) for x, y in penta]
     out["ngons.obj"] = (
         obj_text(pr_v, prism_faces(5), ["pentagonal prism: 2 pentagons + 5 quads"]),
         clean_closed(
-            "Closed pentagonal prism: 2 pentagons + 5 quads (fan-triangulated)", v=10, f=16
+            "Closed pentagonal prism: 2 pentagons + 5 quads",
+            v=10,
+            f=16,
+            polygons=7,
+            sides=30,
         ),
     )
     return out
@@ -1008,6 +1030,8 @@ def rich_obj_fixtures() -> Fixtures:
             "corner (UV seams); mtllib/usemtl/o/g/s lines (cube.mtl intentionally absent)",
             v=8,
             f=12,
+            polygons=6,
+            sides=24,
         ),
     )
 
@@ -1124,6 +1148,8 @@ def surface_fixtures() -> Fixtures:
             "tunnels (50 quads)",
             v=2 * (a + 1) * (b + 1),
             f=2 * n_quads,
+            polygons=n_quads,
+            sides=4 * n_quads,
             genus=2,
         ),
     )
@@ -1272,6 +1298,55 @@ def catalogue_fixtures() -> Fixtures:
             v=24,
             f=36,
             components=3,
+        ),
+    )
+    # A closed quad mesh with a valence-2 vertex: the unit cube whose top quad (4,5,6,7) is
+    # replaced by two quads sharing both sides at a vertex v = 8 raised above the top's
+    # centre: (4,5,6,v) and (6,7,4,v). Each quad starts at a corner of the shared diagonal,
+    # so fans from corner 0 both make the triangle {4,6,v}: a fan invents a duplicate face and
+    # a non-manifold diagonal. As polygons: V = 9, 7 quads, 28 sides, E = 14, chi = 2.
+    v2_v = [*CUBE_V, (0.5, 0.5, 1.25)]
+    v2_q = [q for q in CUBE_Q if q != (4, 5, 6, 7)] + [(4, 5, 6, 8), (6, 7, 4, 8)]
+    out["valence2_quads.obj"] = (
+        obj_text(v2_v, v2_q, ["cube with its top as two quads sharing a valence-2 vertex"]),
+        clean_closed(
+            "Closed quad mesh: a cube whose top is two quads meeting both sides at a valence-2 "
+            "vertex; fans from their corner 0 would duplicate a triangle",
+            v=9,
+            f=14,
+            polygons=7,
+            sides=28,
+        ),
+    )
+    # A keyhole polygon: the flat square [0,3]^2 with the square hole [1,2]^2, written as ONE
+    # polygon that walks the outer ring, crosses a bridge to the hole, walks the hole the
+    # other way and comes back over the bridge: outer 0-1-2-3, bridge 0-4, hole 4-7-6-5.
+    # As written: V = 8, 10 sides of which the bridge twice, E = 9, chi = 8 - 9 + 1 = 0, two
+    # boundary loops (outer and hole, 4 edges each), an open annulus of genus 0.
+    key_v = [(0, 0, 0), (3, 0, 0), (3, 3, 0), (0, 3, 0), (1, 1, 0), (2, 1, 0), (2, 2, 0), (1, 2, 0)]
+    out["keyhole_polygon.obj"] = (
+        obj_text(key_v, [(0, 1, 2, 3, 0, 4, 7, 6, 5, 4)], ["a square with a hole, bridged"]),
+        expect(
+            "One keyhole polygon: a square with a square hole joined by a bridge edge walked "
+            "twice; an annulus (chi 0, 2 boundary loops) with no defect",
+            vertices=8,
+            faces=8,
+            polygons=1,
+            edges=9,
+            boundary_edges=8,
+            non_manifold_edges=0,
+            boundary_loops=2,
+            euler_characteristic=0,
+            components=1,
+            genus=0,
+            closed=False,
+            orientable=True,
+            winding_consistent=True,
+            non_manifold_vertices=0,
+            duplicate_faces=0,
+            unreferenced_vertices=0,
+            duplicate_vertices=0,
+            volume_sign=None,
         ),
     )
     tiny = [(0.02 * x, 0.02 * y, 0.02 * z) for x, y, z in CUBE_V]

@@ -20,6 +20,9 @@ PYMESHLAB_EXCEPTIONS = {
     "wrapped_records.off": "pymeshlab cannot read OFF records that wrap lines",
     "cube_face_texcoords.ply": "pymeshlab refuses quads whose faces carry a texcoord list "
     "('Face with more than 3 vertices')",
+    "valence2_quads.obj": "pymeshlab fans each quad from its corner 0, so the two quads at "
+    "the valence-2 vertex give one triangle twice: it reports the non-manifold edge this "
+    "fixture shows a fan invents",
     "cube_vendor_element_binary_be.ply": "pymeshlab (and trimesh) misread a binary element "
     "other than vertex/face whose lists vary in length ('Unexpected EOF')",
 }
@@ -46,7 +49,9 @@ def test_counts_agree_with_pymeshlab(pymeshlab, name) -> None:
     ours = meshcheck.check_file(str(FIXTURES / name)).stats
     # vcg counts unreferenced vertices in its vertex number
     assert ours["vertices"] + ours["unreferenced_vertices"] == theirs["vertices_number"]
-    assert ours["edges"] == theirs["edges_number"]
+    # vcg counts the edges of its triangulation: each n-gon adds n − 3 diagonals (the fan
+    # triangles less the polygons), which are not edges of the file
+    assert ours["edges"] + ours["faces"] - ours["polygons"] == theirs["edges_number"]
     assert ours["boundary_edges"] == theirs["boundary_edges"]
     assert ours["components"] == theirs["connected_components_number"]
     # vcg counts the face-edge incidences on non-manifold edges, meshcheck the distinct edges

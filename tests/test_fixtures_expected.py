@@ -50,6 +50,10 @@ def test_same_cube_in_every_format_gives_identical_stats() -> None:
         "crlf_quads.obj",
         "textured_uv_seams.obj",
     ]
-    keys = ("vertices", "edges", "faces", "euler_characteristic", "genus", "closed", "volume")
-    seen = {n: tuple(meshcheck.check_file(str(FIXTURES / n)).stats[k] for k in keys) for n in names}
-    assert set(seen.values()) == {(8, 18, 12, 2, 0, True, 1.0)}, seen
+    keys = ("vertices", "faces", "euler_characteristic", "genus", "closed", "volume")
+    stats = {n: meshcheck.check_file(str(FIXTURES / n)).stats for n in names}
+    seen = {n: tuple(s[k] for k in keys) for n, s in stats.items()}
+    assert set(seen.values()) == {(8, 12, 2, 0, True, 1.0)}, seen
+    # an edge is a side as written: 12 for the cube of 6 quads, 18 for the triangulated one
+    edges = {n: (s["polygons"], s["edges"]) for n, s in stats.items()}
+    assert edges == {n: (12, 18) if n.endswith(".stl") else (6, 12) for n in names}, edges

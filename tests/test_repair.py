@@ -109,13 +109,14 @@ def test_each_step_repairs_and_proves(tmp_path, name, options, fixed, still, ste
     stats, theirs = written.stats, report["verifier"]["pymeshlab"]
     assert theirs["faces_number"] == stats["faces"]
     assert theirs["vertices_number"] == stats["vertices"]
-    assert theirs["edges_number"] == stats["edges"]
+    # vcg's edges are its triangulation's: a written n-gon adds n − 3 diagonals
+    assert theirs["edges_number"] == stats["edges"] + stats["faces"] - stats["polygons"]
     assert theirs["boundary_edges"] == stats["boundary_edges"] == 0
     assert theirs["connected_components_number"] == stats["components"]
     assert theirs["is_mesh_two_manifold"] and theirs["genus"] == stats["genus"]
     assert report["verifier"]["manifold3d"]["status"] == "NoError"
     assert report["verifier"]["manifold3d"]["volume"] > 0
-    assert not list(tmp_path.glob(".meshcheck-fix-*"))
+    assert not list(tmp_path.glob(".meshcheck-*"))
 
 
 def test_non_orientable_is_said_plainly_and_nothing_is_written(tmp_path) -> None:

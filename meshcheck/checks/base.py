@@ -85,6 +85,34 @@ class Context:
     zero_area: Any  # (F_t,) bool over analysed faces
     file_vertex: Any  # (V_welded,) first file vertex id of each welded vertex
     cache: dict[str, Any] = field(default_factory=dict)
+    # A polygon mesh's topology holds virtual vertices (ids from n_real on, see
+    # meshcheck.polygons) and its geometry is measured on the fan triangles, another face
+    # list; for a triangle mesh these default to the topology's own.
+    geometry_faces: Any = None  # (F_g,) triangle index (in mesh.faces) of each measured face
+    geometry_component: Any = None  # (F_g,) component of each measured face (-1: none)
+    points: Any = None  # (V_topo, 3) positions of the topology's vertices
+    n_real: int | None = None  # welded vertices (the rest are virtual)
+    polygon_shape: Any = None  # meshcheck.polygons.PolygonTopology of a polygon mesh
+
+    @property
+    def real_vertices(self) -> int:
+        """How many topology vertices are the file's (welded) vertices."""
+        return self.topo.n_vertices if self.n_real is None else self.n_real
+
+    def positions(self) -> Any:
+        """Positions of the topology's vertex ids (virtual ones included)."""
+        return self.points if self.points is not None else self.mesh.vertices[self.file_vertex]
+
+    def measured_component(self) -> Any:
+        """The component of each measured (geometry) face."""
+        if self.geometry_component is not None:
+            return self.geometry_component
+        return self.topo.face_component
+
+    def geometry_sample(self, geometry_ids: Any) -> tuple[int, ...]:
+        """File face numbers for measured-face ids (geometry arrays), sorted and capped."""
+        faces = self.analysed_faces if self.geometry_faces is None else self.geometry_faces
+        return self.triangle_sample(faces[geometry_ids])
 
     def face_sample(self, analysed_ids: Any) -> tuple[int, ...]:
         """File face numbers (polygon records) for analysed-face ids, sorted and capped."""

@@ -54,7 +54,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     crack_vertices = np.unique(np.concatenate([a, b]))
     gap = float(np.sqrt(((welded_points[a] - welded_points[b]) ** 2).sum(axis=1)).max())
     suggest = _round_up(gap)
-    before = _measures(ctx.topo, int(ctx.stats.get("degenerate_faces") or 0))
+    before = _measures(ctx.topo, int(ctx.stats.get("degenerate_faces") or 0))  # same units
     after = _weld_effects(ctx, suggest)
     names = (
         ("boundary edges", 0),
@@ -104,9 +104,25 @@ def _weld_effects(ctx: Context, distance: float) -> tuple[int, int, int, int, in
     welded = weld(ctx.mesh.vertices, "tolerance", distance)
     soup = ctx.mesh.corner_soup  # an STL's faces are its corners in order
     faces = welded.remap.reshape(-1, 3) if soup else welded.remap[ctx.mesh.faces]
+    if ctx.polygon_shape is not None:  # a polygon mesh: its sides, as `check` counts them
+        from meshcheck.polygons import build
+
+        points = ctx.mesh.vertices[_first_of(welded.remap, welded.n_welded)]
+        shape = build(faces, ctx.mesh.face_source, welded.n_welded, points)
+        rebuilt = topology.build(shape.tri, welded.n_welded + shape.n_virtual)
+        return _measures(rebuilt, int(shape.degenerate_polygons.size))
     degenerate = topology.degenerate_mask(faces)
     rebuilt = topology.build(faces[~degenerate], welded.n_welded)
     return _measures(rebuilt, int(degenerate.sum()))
+
+
+def _first_of(remap, count: int):
+    """The first file vertex of each welded vertex."""
+    import numpy as np
+
+    first = np.full(count, remap.size, dtype=np.int64)
+    np.minimum.at(first, remap, np.arange(remap.size))
+    return first
 
 
 def _round_up(value: float) -> float:

@@ -41,12 +41,17 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     topo, geom = ctx.topo, ctx.geom
     if topo.n_faces == 0 or not geom.finite:
         return
-    n = topo.n_vertices
-    angle_sum = geom.vertex_angle_sum
+    n = ctx.real_vertices  # a polygon mesh's virtual vertices carry no angles
+    angle_sum = geom.vertex_angle_sum[:n]
+    if ctx.polygon_shape is not None:  # each polygon's own angles, not its fan's
+        from meshcheck.polygons import corner_angle_sums
+
+        angle_sum = corner_angle_sums(ctx.polygon_shape, ctx.positions()[:n])
+    corners = topo.faces.reshape(-1)
     used = np.zeros(n, dtype=bool)
-    used[topo.faces.reshape(-1)] = True
+    used[corners[corners < n]] = True
     on_boundary = np.zeros(n, dtype=bool)
-    on_boundary[topo.edges[topo.edge_count == 1].reshape(-1)] = True
+    on_boundary[topo.edges[topo.edge_count == 1].reshape(-1)] = True  # sides: real vertices
     full = np.where(on_boundary, np.pi, 2 * np.pi)
     defect = float((full - angle_sum)[used].sum())
     chi = ctx.stats["euler_characteristic"]

@@ -51,8 +51,12 @@ def shell_plan(ctx: Context) -> Any:
     topo, geom = ctx.topo, ctx.geom
     found = None
     if topo.n_faces and geom.finite:
+        component = ctx.measured_component()  # geometry faces may be a polygon mesh's fans
+        inside = component >= 0
         volume = np.bincount(
-            topo.face_component, weights=geom.signed_volume_terms, minlength=topo.n_components
+            component[inside],
+            weights=geom.signed_volume_terms[inside],
+            minlength=topo.n_components,
         )
         flips = np.bincount(
             topo.face_component, weights=topo.face_flip, minlength=topo.n_components
@@ -61,8 +65,7 @@ def shell_plan(ctx: Context) -> Any:
         if (solid & (volume < 0)).any() or solid.sum() >= 2:
             from meshcheck.nesting import plan
 
-            points = ctx.mesh.vertices[ctx.file_vertex]
-            found = plan(points, topo.faces, topo.face_component, volume, solid)
+            found = plan(ctx.positions(), topo.faces, topo.face_component, volume, solid)
     ctx.cache["shell_plan"] = found
     return found
 

@@ -38,5 +38,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     bad = np.flatnonzero(ctx.zero_area)
     if bad.size:
         yield Diagnostic(
-            int(bad.size), f"{plural(int(bad.size), 'face')} with zero area", ctx.face_sample(bad)
+            int(bad.size),
+            f"{plural(int(bad.size), 'face')} with zero area",
+            ctx.geometry_sample(bad),
         )

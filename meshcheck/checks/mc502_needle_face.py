@@ -44,5 +44,5 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
             int(needles.size),
             f"{plural(int(needles.size), 'needle face')} "
             f"(shortest/longest edge below {ctx.options.needle_ratio:g})",
-            ctx.face_sample(needles),
+            ctx.geometry_sample(needles),
         )

@@ -114,9 +114,16 @@ def weld(state: MeshState) -> tuple[MeshState, StepRecord]:
 
 
 def remove_duplicate_faces(state: MeshState) -> tuple[MeshState, StepRecord]:
-    """Remove faces on the same three vertices as an earlier face (any winding)."""
+    """Remove faces on the same vertices as an earlier face (any winding). A polygon of the
+    input is one face here: its fan triangles go only when the whole polygon repeats an
+    earlier one (two fans may share a diagonal triangle without any polygon repeating)."""
     topo, _, _ = state.topo_faces()
-    dup = duplicate_mask(topo, ~degenerate_mask(topo)) if state.n_faces else np.zeros(0, bool)
+    if not state.n_faces:
+        dup = np.zeros(0, dtype=bool)
+    elif _has_polygons(state):
+        dup = _duplicate_polygons(state, topo)
+    else:
+        dup = duplicate_mask(topo, ~degenerate_mask(topo))
     count = int(dup.sum())
     if not count:
         return state, StepRecord("remove-duplicate-faces", "meshcheck", "no change", "none found")
@@ -127,6 +134,38 @@ def remove_duplicate_faces(state: MeshState) -> tuple[MeshState, StepRecord]:
         f"removed {_plural(count, 'face')} repeating an earlier face's vertices (kept the first)",
         {"faces_removed": count},
     )
+
+
+def _has_polygons(state: MeshState) -> bool:
+    """Whether some input polygon (4+ sides) is still here as several fan triangles."""
+    poly = state.per_face["polygon"]
+    valid = poly[poly >= 0]
+    return bool(valid.size) and bool((np.bincount(valid) > 1).any())
+
+
+def _duplicate_polygons(state: MeshState, topo: np.ndarray) -> np.ndarray:
+    """Faces of units (an input polygon's triangles, or a lone triangle) whose vertex set
+    repeats an earlier unit's."""
+    from meshcheck.polygons import _repeated
+
+    poly = state.per_face["polygon"]
+    count = np.bincount(poly[poly >= 0]) if (poly >= 0).any() else np.zeros(0, dtype=np.int64)
+    grouped = (poly >= 0) & (count[np.maximum(poly, 0)] > 1 if count.size else False)
+    unit = np.where(grouped, poly, count.size + np.arange(poly.size))
+    # units numbered by their first face, so "earlier" means earlier in the state
+    first = np.full(int(unit.max()) + 1, poly.size, dtype=np.int64)
+    np.minimum.at(first, unit, np.arange(poly.size))
+    rank = np.empty_like(first)
+    rank[np.argsort(first, kind="stable")] = np.arange(first.size)
+    unit = rank[unit]
+    pairs = np.unique(np.stack([np.repeat(unit, 3), topo.reshape(-1)], axis=1), axis=0)
+    sizes = np.bincount(pairs[:, 0], minlength=first.size)
+    present = sizes > 0
+    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    repeated = _repeated(pairs[:, 1], sizes[present], starts[present])
+    bad = np.zeros(first.size, dtype=bool)
+    bad[np.flatnonzero(present)[repeated]] = True
+    return bad[unit]
 
 
 def remove_degenerate_faces(state: MeshState) -> tuple[MeshState, StepRecord]:

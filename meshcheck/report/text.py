@@ -44,18 +44,23 @@ def _paint(text: str, colour: str | None, enabled: bool, bold: bool = False) -> 
     return click.style(text, fg=colour, bold=bold)
 
 
+def _faces_in_chi(stats: dict[str, Any]) -> str:
+    """Which F χ = V − E + F uses, when it is not F itself: the polygons of a polygon mesh
+    (its edges are their sides), or the non-degenerate triangles."""
+    polygons = stats.get("polygons", stats["faces"])
+    if polygons != stats["faces"]:
+        return f" ({polygons - stats['degenerate_faces']} polygons in χ)"
+    if stats.get("degenerate_faces"):
+        return f" ({stats['faces'] - stats['degenerate_faces']} in χ)"
+    return ""
+
+
 def _stats_line(stats: dict[str, Any]) -> str:
     volume = stats["volume"]
     parts = [
         f"V={stats['vertices']}",
         f"E={stats['edges']}",
-        f"F={stats['faces']}"
-        # χ counts the non-degenerate faces: say which F it uses, so V − E + F adds up
-        + (
-            f" ({stats['faces'] - stats['degenerate_faces']} in χ)"
-            if stats.get("degenerate_faces")
-            else ""
-        ),
+        f"F={stats['faces']}" + _faces_in_chi(stats),
         f"χ={stats['euler_characteristic']}",
         f"genus={'—' if stats['genus'] is None else stats['genus']}",
         f"components={stats['components']}",

@@ -1,0 +1,231 @@
+"""Polygon meshes keep their own topology: an edge is a side of a polygon, never a diagonal.
+
+Why: fan triangulation invents edges. Two quads that share two sides around a valence-2
+vertex, each split from its corner 0, give the same diagonal triangle twice — a "duplicate
+face" and "non-manifold edges" in a valid file — and a bridged (keyhole) polygon fans into a
+degree-63 vertex. So the topology of a polygon mesh is computed on a triangle mesh whose added
+edges cannot coincide with anything else:
+
+- a polygon of 4+ sides that visits each vertex once gets one virtual vertex of its own, joined
+  to every corner (a *star*: n triangles for n sides);
+- a polygon that visits a vertex twice (a keyhole's bridge) gets, besides the centre, a
+  virtual vertex per corner inset towards it (a *wheel*), so no two of its spokes coincide.
+
+Every virtual edge lies inside one polygon and is used exactly twice, wound consistently, so
+boundary and non-manifold edges, boundary loops, components, orientation, pinch vertices and
+χ = V − E + F are exactly the polygons' (each virtual vertex adds one to V and, with its
+triangles, as many edges as faces beyond the polygon's one). Geometry (area, volume, angles)
+stays on the fan triangles; the virtual vertices get positions (the centre, the insets) only
+for the ray tests that decide which shell encloses which.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PolygonTopology:
+    """The triangles the topology is built on, and how they map back to the file."""
+
+    tri: np.ndarray  # (S,3) topology triangles; ids ≥ n_real are virtual vertices
+    polygon_of_tri: np.ndarray  # (S,) polygon (0-based, among polygons of 3+ indices)
+    fan_of_tri: np.ndarray  # (S,) the polygon's first fan triangle (index into mesh.faces)
+    first_tri: np.ndarray  # (P,) a topology triangle of each polygon, -1 when it has none
+    n_real: int  # welded vertices: virtual ids start here
+    virtual_points: np.ndarray  # (n_virtual, 3) positions of the virtual vertices
+    n_polygons: int
+    sizes: np.ndarray  # (P,) sides of each polygon
+    cycles: np.ndarray  # (Σ sizes,) the polygons' vertex cycles, welded ids
+    degenerate_polygons: np.ndarray  # polygons with a zero-length side or < 3 distinct vertices
+    duplicate_polygons: np.ndarray  # polygons whose vertex set repeats an earlier polygon's
+
+    @property
+    def n_virtual(self) -> int:
+        return int(self.virtual_points.shape[0])
+
+
+def build(
+    fan: np.ndarray, fan_polygon: np.ndarray, n_real: int, points: np.ndarray
+) -> PolygonTopology:
+    """The topology triangles of a polygon mesh.
+
+    `fan` holds the fan triangles (welded ids) in file order, the triangles of a polygon
+    contiguous (p0, pk, pk+1); `fan_polygon` the polygon record of each; `points` the welded
+    vertices' positions."""
+    count = fan.shape[0]
+    new = np.ones(count, dtype=bool)
+    new[1:] = fan_polygon[1:] != fan_polygon[:-1]
+    first_fan = np.flatnonzero(new)
+    n_poly = first_fan.size
+    per_poly = np.diff(np.append(first_fan, count))  # fan triangles per polygon (n − 2)
+    sizes = per_poly + 2
+    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    cycles = np.empty(int(sizes.sum()), dtype=np.int64)
+    cycles[starts] = fan[first_fan, 0]
+    cycles[starts + 1] = fan[first_fan, 1]
+    poly_of_fan = np.repeat(np.arange(n_poly), per_poly)
+    within = np.arange(count) - first_fan[poly_of_fan]
+    cycles[starts[poly_of_fan] + 2 + within] = fan[:, 2]
+
+    poly_of_corner = np.repeat(np.arange(n_poly), sizes)
+    order = np.lexsort((cycles, poly_of_corner))
+    same = (poly_of_corner[order][1:] == poly_of_corner[order][:-1]) & (
+        cycles[order][1:] == cycles[order][:-1]
+    )
+    repeats = np.zeros(n_poly, dtype=bool)
+    repeats[poly_of_corner[order][1:][same]] = True
+    nxt = _next_corner(starts, sizes)
+    zero_side = cycles == cycles[nxt]
+    distinct = np.bincount(poly_of_corner[order], minlength=n_poly) - np.bincount(
+        poly_of_corner[order][1:][same], minlength=n_poly
+    )
+    degenerate = np.zeros(n_poly, dtype=bool)
+    degenerate[poly_of_corner[zero_side]] = True
+    degenerate |= distinct < 3
+
+    triangles = sizes == 3
+    star = (sizes >= 4) & ~repeats
+    wheel = (sizes >= 4) & repeats
+    pieces: list[np.ndarray] = []
+    owners: list[np.ndarray] = []
+    virtual_points: list[np.ndarray] = []
+    next_id = n_real
+    # triangles stay as they are
+    tri_ids = np.flatnonzero(triangles)
+    pieces.append(fan[first_fan[tri_ids]])
+    owners.append(tri_ids)
+    centre = _centres(points, cycles, starts, sizes)
+    # stars: (v_i, v_i+1, c)
+    star_ids = np.flatnonzero(star)
+    corner = _corners_of(star_ids, starts, sizes)
+    c = next_id + np.repeat(np.arange(star_ids.size), sizes[star_ids])
+    pieces.append(np.stack([cycles[corner], cycles[nxt[corner]], c], axis=1))
+    owners.append(np.repeat(star_ids, sizes[star_ids]))
+    virtual_points.append(centre[star_ids])
+    next_id += star_ids.size
+    # wheels: per side (v_i, v_i+1, w_i+1) and (v_i, w_i+1, w_i); inside (w_i, w_i+1, c)
+    wheel_ids = np.flatnonzero(wheel)
+    if wheel_ids.size:
+        corner = _corners_of(wheel_ids, starts, sizes)
+        k = corner.size
+        w = next_id + np.arange(k)  # one inset vertex per corner, in corner order
+        position = np.empty(cycles.size, dtype=np.int64)
+        position[corner] = w
+        hub = next_id + k + np.repeat(np.arange(wheel_ids.size), sizes[wheel_ids])
+        v, v1, w0, w1 = cycles[corner], cycles[nxt[corner]], w, position[nxt[corner]]
+        pieces += [np.stack([v, v1, w1], 1), np.stack([v, w1, w0], 1), np.stack([w0, w1, hub], 1)]
+        owner = np.repeat(wheel_ids, sizes[wheel_ids])
+        owners += [owner, owner, owner]
+        corner_centre = centre[poly_of_corner[corner]]
+        virtual_points.append(points[v] + 0.5 * (corner_centre - points[v]))
+        virtual_points.append(centre[wheel_ids])
+    tri = np.concatenate(pieces) if pieces else np.zeros((0, 3), dtype=np.int64)
+    owner = np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
+    keep = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])
+    tri, owner = tri[keep], owner[keep]
+    by_file = np.argsort(owner, kind="stable")  # triangles in file (polygon) order
+    tri, owner = tri[by_file], owner[by_file]
+    first_tri = np.full(n_poly, -1, dtype=np.int64)
+    if owner.size:
+        lead = np.ones(owner.size, dtype=bool)
+        lead[1:] = owner[1:] != owner[:-1]
+        first_tri[owner[lead]] = np.flatnonzero(lead)
+    return PolygonTopology(
+        tri=tri.astype(np.int64),
+        polygon_of_tri=owner,
+        fan_of_tri=first_fan[owner],
+        first_tri=first_tri,
+        n_real=n_real,
+        virtual_points=(
+            np.concatenate(virtual_points) if virtual_points else np.zeros((0, 3))
+        ).reshape(-1, 3),
+        n_polygons=n_poly,
+        sizes=sizes,
+        cycles=cycles,
+        degenerate_polygons=np.flatnonzero(degenerate),
+        duplicate_polygons=_repeated(cycles, sizes, starts),
+    )
+
+
+def _next_corner(starts: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """For every corner of the cycles, the position of the next corner of its polygon."""
+    total = int(sizes.sum())
+    nxt = np.arange(1, total + 1, dtype=np.int64)
+    last = starts + sizes - 1
+    nxt[last] = starts
+    return nxt
+
+
+def _corners_of(ids: np.ndarray, starts: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Cycle positions of every corner of the polygons `ids`, polygon by polygon."""
+    if not ids.size:
+        return np.zeros(0, dtype=np.int64)
+    n = sizes[ids]
+    base = np.repeat(starts[ids], n)
+    offset = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    return base + offset
+
+
+def _centres(points: np.ndarray, cycles: np.ndarray, starts: np.ndarray, sizes: np.ndarray):
+    """The mean of each polygon's corner positions."""
+    if not sizes.size:
+        return np.zeros((0, 3))
+    with np.errstate(all="ignore"):
+        sums = np.add.reduceat(points[cycles], starts, axis=0)
+        return sums / sizes[:, None]
+
+
+def _repeated(cycles: np.ndarray, sizes: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Polygons whose vertex set (with multiplicity) repeats an earlier polygon's, in file
+    order — one array operation per distinct polygon size."""
+    out = []
+    for size in np.unique(sizes):
+        ids = np.flatnonzero(sizes == size)
+        if ids.size < 2:
+            continue
+        rows = np.sort(cycles[starts[ids][:, None] + np.arange(size)], axis=1)
+        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        later = np.arange(ids.size) != first[inverse.reshape(-1)]
+        out.append(ids[later])
+    return np.sort(np.concatenate(out)) if out else np.zeros(0, dtype=np.int64)
+
+
+def real_degree(edges: np.ndarray, vertex_degree: np.ndarray, n_real: int) -> np.ndarray:
+    """Degrees of the real vertices in the polygon mesh: spokes to virtual vertices removed."""
+    spokes = edges[edges[:, 1] >= n_real, 0]
+    spokes = spokes[spokes < n_real]
+    return vertex_degree[:n_real] - np.bincount(spokes, minlength=n_real)[:n_real]
+
+
+def corner_angle_sums(shape: PolygonTopology, points: np.ndarray) -> np.ndarray:
+    """Per real vertex: the sum of its polygons' interior angles, each polygon measured in
+    its own plane (Newell's normal), reflex corners included.
+
+    Why: the discrete Gauss–Bonnet identity for a polygon mesh rests on each polygon's angles
+    summing to (n − 2)π, which holds for every polygon whose outline does not fold over itself
+    in its plane — planar or not, convex or not (a keyhole included). Fan triangles of a
+    concave polygon fold, and those of a keyhole repeat vertices, so their angles do not."""
+    sizes, cycles = shape.sizes, shape.cycles
+    starts = np.concatenate(([0], np.cumsum(sizes)[:-1])) if sizes.size else sizes
+    nxt = _next_corner(starts, sizes)
+    prv = np.empty_like(nxt)
+    prv[nxt] = np.arange(nxt.size)
+    here, before, after = points[cycles], points[cycles[prv]], points[cycles[nxt]]
+    polygon = np.repeat(np.arange(sizes.size), sizes)
+    with np.errstate(all="ignore"):
+        normal = np.add.reduceat(np.cross(here, after), starts, axis=0) if sizes.size else here
+        unit = normal / np.linalg.norm(normal, axis=1, keepdims=True)
+        e1, e2 = before - here, after - here
+        u = unit[polygon]  # the sides projected into the polygon's plane
+        e1 = e1 - np.einsum("ij,ij->i", e1, u)[:, None] * u
+        e2 = e2 - np.einsum("ij,ij->i", e2, u)[:, None] * u
+        sine = np.einsum("ij,ij->i", np.cross(e2, e1), u)
+        angle = np.arctan2(sine, np.einsum("ij,ij->i", e1, e2))
+        angle = np.where(angle < 0, angle + 2 * np.pi, angle)
+    measured = np.ones(sizes.size, dtype=bool)
+    measured[shape.degenerate_polygons] = False
+    keep = measured[polygon]
+    return np.bincount(cycles[keep], weights=angle[keep], minlength=shape.n_real)[: shape.n_real]

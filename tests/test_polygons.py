@@ -1,0 +1,118 @@
+"""Polygon meshes are judged by their sides, never by the diagonals a triangulation adds.
+
+Random closed polygon meshes — a torus of quads, some merged into hexagons, some split into
+triangles, some replaced by two quads sharing both sides at a valence-2 vertex, every polygon
+started at a random corner — must report no finding at all, with the exact counts their
+construction gives: χ = 0, genus 1, E = Σ|f| / 2. Triangle meshes are unaffected.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import meshcheck
+from tests.conftest import FIXTURES
+
+
+def write_polygons(path, vertices, polygons) -> None:
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in np.asarray(vertices, dtype=float).tolist()]
+    lines += ["f " + " ".join(str(i + 1) for i in p) for p in polygons]
+    path.write_text("\n".join(lines) + "\n")
+
+
+@st.composite
+def polygon_tori(draw):
+    m, n = draw(st.integers(6, 12)), draw(st.integers(5, 9))
+    u, v = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
+    theta, phi = 2 * np.pi * u / m, 2 * np.pi * v / n
+    ring = 3 + np.cos(phi)
+    points = np.stack([ring * np.cos(theta), ring * np.sin(theta), np.sin(phi)], -1)
+    points = list(points.reshape(-1, 3))
+
+    def at(i: int, j: int) -> int:
+        return (i % m) * n + (j % n)
+
+    polygons: list[list[int]] = []
+    taken = np.zeros((m, n), dtype=bool)
+    for i in range(m):
+        for j in range(n):
+            if taken[i, j]:
+                continue
+            quad = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]
+            choice = draw(st.sampled_from(["quad", "hexagon", "triangles", "valence2"]))
+            if choice == "hexagon" and j + 1 < n and not taken[i, j + 1]:
+                taken[i, j + 1] = True
+                polygons.append([*quad[:3], at(i + 1, j + 2), at(i, j + 2), at(i, j + 1)])
+            elif choice == "triangles":
+                polygons += [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]]
+            elif choice == "valence2":
+                centre = np.mean([points[k] for k in quad], axis=0)
+                points.append(centre * 1.02)  # a little off the quad's surface
+                mid = len(points) - 1
+                polygons += [[quad[0], quad[1], quad[2], mid], [quad[2], quad[3], quad[0], mid]]
+            else:
+                polygons.append(quad)
+            taken[i, j] = True
+    turned = []
+    for polygon in polygons:  # every polygon starts at a random corner: fans differ
+        k = draw(st.integers(0, len(polygon) - 1))
+        turned.append(polygon[k:] + polygon[:k])
+    return np.array(points), turned
+
+
+@settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(mesh=polygon_tori())
+def test_random_closed_polygon_meshes_have_no_topology_finding(tmp_path, mesh) -> None:
+    points, polygons = mesh
+    path = tmp_path / "tori.obj"
+    write_polygons(path, points, polygons)
+    report = meshcheck.check_file(str(path))
+    assert [(f.code, f.message) for f in report.findings] == []
+    stats = report.stats
+    sides = sum(len(p) for p in polygons)
+    expected = {
+        "closed": True,
+        "euler_characteristic": 0,
+        "genus": 1,
+        "components": 1,
+        "polygons": len(polygons),
+        "faces": sum(len(p) - 2 for p in polygons),
+        "edges": sides // 2,
+        "vertices": len(points),
+        "boundary_edges": 0,
+        "non_manifold_edges": 0,
+        "non_manifold_vertices": 0,
+        "duplicate_faces": 0,
+        "winding_consistent": True,
+    }
+    assert {k: stats[k] for k in expected} == expected
+
+
+def test_a_valence_two_vertex_between_two_quads_is_no_defect() -> None:
+    report = meshcheck.check_file(str(FIXTURES / "valence2_quads.obj"))
+    assert report.findings == () and report.verdict == "closed oriented solid, genus 0, 1 component"
+    assert (report.stats["edges"], report.stats["polygons"], report.stats["degree_min"]) == (
+        14,
+        7,
+        2,
+    )
+
+
+def test_a_keyhole_polygon_is_an_annulus() -> None:
+    report = meshcheck.check_file(str(FIXTURES / "keyhole_polygon.obj"))
+    assert {f.code for f in report.findings} == {"MC101", "MC201"}
+    stats = report.stats
+    assert (stats["boundary_loops"], stats["euler_characteristic"], stats["degree_max"]) == (
+        2,
+        0,
+        3,
+    )
+
+
+def test_triangle_files_count_as_before() -> None:
+    stats = meshcheck.check_file(str(FIXTURES / "torus.obj")).stats
+    assert (stats["faces"], stats["polygons"], stats["edges"]) == (96, 96, 144)
