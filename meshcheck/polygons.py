@@ -6,12 +6,15 @@ face" and "non-manifold edges" in a valid file — and a bridged (keyhole) polyg
 degree-63 vertex. So the topology of a polygon mesh is computed on a triangle mesh whose added
 edges cannot coincide with anything else:
 
-- a polygon of 4+ sides that visits each vertex once gets one virtual vertex of its own, joined
-  to every corner (a *star*: n triangles for n sides);
+- a polygon whose fan diagonals are used nowhere else — as a side or as another polygon's
+  diagonal — keeps its fan (the common case: no extra cost); its diagonals are edges inside it;
+- a polygon of 4+ sides whose fan diagonal would coincide with another edge gets one virtual
+  vertex of its own, joined to every corner (a *star*: n triangles for n sides);
 - a polygon that visits a vertex twice (a keyhole's bridge) gets, besides the centre, a
   virtual vertex per corner inset towards it (a *wheel*), so no two of its spokes coincide.
 
-Every virtual edge lies inside one polygon and is used exactly twice, wound consistently, so
+Every added edge (a unique diagonal, a spoke) lies inside one polygon and is used exactly
+twice, wound consistently, so
 boundary and non-manifold edges, boundary loops, components, orientation, pinch vertices and
 χ = V − E + F are exactly the polygons' (each virtual vertex adds one to V and, with its
 triangles, as many edges as faces beyond the polygon's one). Geometry (area, volume, angles)
@@ -41,6 +44,19 @@ class PolygonTopology:
     cycles: np.ndarray  # (Σ sizes,) the polygons' vertex cycles, welded ids
     degenerate_polygons: np.ndarray  # polygons with a zero-length side or < 3 distinct vertices
     duplicate_polygons: np.ndarray  # polygons whose vertex set repeats an earlier polygon's
+    side_keys: np.ndarray  # sorted unique lo * n_real + hi keys of the polygons' sides
+
+    def side_mask(self, edges: np.ndarray) -> np.ndarray:
+        """Which topology edges (lo, hi) are sides of the polygons (not diagonals or spokes)."""
+        real = edges[:, 1] < self.n_real
+        keys = np.where(real, edges[:, 0] * self.n_real + edges[:, 1], -1)
+        at = np.minimum(np.searchsorted(self.side_keys, keys), max(self.side_keys.size - 1, 0))
+        return real & (self.side_keys[at] == keys) if self.side_keys.size else real & False
+
+    def degree(self, edges: np.ndarray) -> np.ndarray:
+        """Degree of each real vertex in the polygon mesh: its distinct sides."""
+        sides = edges[self.side_mask(edges)]
+        return np.bincount(sides.reshape(-1), minlength=self.n_real)[: self.n_real]
 
     @property
     def n_virtual(self) -> int:
@@ -71,32 +87,48 @@ def build(
     cycles[starts[poly_of_fan] + 2 + within] = fan[:, 2]
 
     poly_of_corner = np.repeat(np.arange(n_poly), sizes)
-    order = np.lexsort((cycles, poly_of_corner))
-    same = (poly_of_corner[order][1:] == poly_of_corner[order][:-1]) & (
-        cycles[order][1:] == cycles[order][:-1]
-    )
-    repeats = np.zeros(n_poly, dtype=bool)
-    repeats[poly_of_corner[order][1:][same]] = True
+    repeats, distinct = _repeats(cycles, sizes, starts)
     nxt = _next_corner(starts, sizes)
     zero_side = cycles == cycles[nxt]
-    distinct = np.bincount(poly_of_corner[order], minlength=n_poly) - np.bincount(
-        poly_of_corner[order][1:][same], minlength=n_poly
-    )
     degenerate = np.zeros(n_poly, dtype=bool)
     degenerate[poly_of_corner[zero_side]] = True
     degenerate |= distinct < 3
 
-    triangles = sizes == 3
-    star = (sizes >= 4) & ~repeats
+    nxt_all = _next_corner(starts, sizes)
+    lo = np.minimum(cycles, cycles[nxt_all])
+    hi = np.maximum(cycles, cycles[nxt_all])
+    side_keys = _sorted_unique(lo * n_real + hi)
+    # fan diagonals (p0, pk), k = 2 .. n-2, of the simple polygons of 4+ sides
+    simple = (sizes >= 4) & ~repeats
+    fan_of_poly = np.repeat(np.arange(n_poly), per_poly)
+    inner = within >= 1  # fan triangles after the first start with diagonal (p0, pk)
+    d_poly = fan_of_poly[inner]
+    d_a, d_b = fan[inner, 0], fan[inner, 1]
+    d_keys = np.minimum(d_a, d_b) * n_real + np.maximum(d_a, d_b)
+    # a diagonal clashes when it is also a side, or another diagonal (sorted, then compared)
+    clash = np.zeros(d_keys.size, dtype=bool)
+    if d_keys.size:
+        at = np.minimum(np.searchsorted(side_keys, d_keys), side_keys.size - 1)
+        clash = side_keys[at] == d_keys
+        order_d = np.argsort(d_keys, kind="stable")
+        sorted_d = d_keys[order_d]
+        twin = np.zeros(d_keys.size, dtype=bool)
+        twin[1:] = sorted_d[1:] == sorted_d[:-1]
+        twin[:-1] |= twin[1:]
+        clash[order_d[twin]] = True
+    collides = np.zeros(n_poly, dtype=bool)
+    collides[d_poly[clash]] = True
+    triangles = (sizes == 3) | (simple & ~collides)  # these keep their fan triangles
+    star = simple & collides
     wheel = (sizes >= 4) & repeats
     pieces: list[np.ndarray] = []
     owners: list[np.ndarray] = []
     virtual_points: list[np.ndarray] = []
     next_id = n_real
-    # triangles stay as they are
-    tri_ids = np.flatnonzero(triangles)
-    pieces.append(fan[first_fan[tri_ids]])
-    owners.append(tri_ids)
+    # triangles, and polygons whose diagonals are theirs alone, keep their fan triangles
+    fan_kept = triangles[fan_of_poly]
+    pieces.append(fan[fan_kept])
+    owners.append(fan_of_poly[fan_kept])
     centre = _centres(points, cycles, starts, sizes)
     # stars: (v_i, v_i+1, c)
     star_ids = np.flatnonzero(star)
@@ -147,7 +179,32 @@ def build(
         cycles=cycles,
         degenerate_polygons=np.flatnonzero(degenerate),
         duplicate_polygons=_repeated(cycles, sizes, starts),
+        side_keys=side_keys,
     )
+
+
+def _repeats(
+    cycles: np.ndarray, sizes: np.ndarray, starts: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(whether each polygon visits a vertex twice, its count of distinct vertices): one
+    sort of each size's rows of corners (one array operation per distinct size)."""
+    repeats = np.zeros(sizes.size, dtype=bool)
+    distinct = sizes.copy()
+    for size in np.unique(sizes):
+        ids = np.flatnonzero(sizes == size)
+        rows = np.sort(cycles[starts[ids][:, None] + np.arange(size)], axis=1)
+        equal = (rows[:, 1:] == rows[:, :-1]).sum(axis=1)
+        repeats[ids] = equal > 0
+        distinct[ids] = size - equal
+    return repeats, distinct
+
+
+def _sorted_unique(keys: np.ndarray) -> np.ndarray:
+    """Sorted distinct values (a sort and a comparison: cheaper than a hash for int keys)."""
+    keys = np.sort(keys)
+    keep = np.ones(keys.size, dtype=bool)
+    keep[1:] = keys[1:] != keys[:-1]
+    return keys[keep]
 
 
 def _next_corner(starts: np.ndarray, sizes: np.ndarray) -> np.ndarray:
@@ -191,13 +248,6 @@ def _repeated(cycles: np.ndarray, sizes: np.ndarray, starts: np.ndarray) -> np.n
         later = np.arange(ids.size) != first[inverse.reshape(-1)]
         out.append(ids[later])
     return np.sort(np.concatenate(out)) if out else np.zeros(0, dtype=np.int64)
-
-
-def real_degree(edges: np.ndarray, vertex_degree: np.ndarray, n_real: int) -> np.ndarray:
-    """Degrees of the real vertices in the polygon mesh: spokes to virtual vertices removed."""
-    spokes = edges[edges[:, 1] >= n_real, 0]
-    spokes = spokes[spokes < n_real]
-    return vertex_degree[:n_real] - np.bincount(spokes, minlength=n_real)[:n_real]
 
 
 def corner_angle_sums(shape: PolygonTopology, points: np.ndarray) -> np.ndarray:

@@ -267,7 +267,7 @@ def _analyse_polygons(
 
     from meshcheck import geometry, stats, topology
     from meshcheck.checks.base import Context
-    from meshcheck.polygons import build, real_degree
+    from meshcheck.polygons import build
 
     n_real = welded.n_welded
     file_vertex = _first_file_vertex(welded.remap, n_real)
@@ -297,6 +297,7 @@ def _analyse_polygons(
         np.concatenate(([True], mesh.face_source[1:] != mesh.face_source[:-1]))
     )
     degenerate_fans = fan_lead[shape.degenerate_polygons]
+    sides = shape.side_mask(topo.edges)
     file_stats = stats.compute(
         mesh,
         welded,
@@ -308,7 +309,8 @@ def _analyse_polygons(
         used_any,
         n_real=n_real,
         polygons=shape.n_polygons,
-        degree=real_degree(topo.edges, topo.vertex_degree, n_real),
+        degree=np.bincount(topo.edges[sides].reshape(-1), minlength=n_real)[:n_real],
+        sides=sides,
     )
     polygon_of_fan = np.repeat(np.arange(fan_lead.size), np.diff(np.append(fan_lead, len(faces))))
     tri_of_geo = shape.first_tri[polygon_of_fan[geo_faces]]
@@ -331,6 +333,7 @@ def _analyse_polygons(
         points=np.concatenate([points_real, shape.virtual_points]),
         n_real=n_real,
         polygon_shape=shape,
+        cache={"sides": sides},
     )
     findings = tuple(sorted(_run_checks(ctx, options), key=_finding_order))
     clock.lap("checks")

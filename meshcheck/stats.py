@@ -60,6 +60,7 @@ def compute(
     n_real: int | None = None,
     polygons: int | None = None,
     degree: np.ndarray | None = None,
+    sides: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Assemble the stats dict in STAT_NAMES order (`vertices_used`: welded, by any face).
 
@@ -82,7 +83,8 @@ def compute(
     if n_real is None:
         degree = topo.vertex_degree[analysed_used]
     else:
-        n_edges = int((topo.edges[:, 1] < n_real).sum())  # sides only, no virtual spokes
+        # sides only: no unique fan diagonal, no virtual spoke
+        n_edges = int(sides.sum()) if sides is not None else int((topo.edges[:, 1] < n_real).sum())
         degree = degree[analysed_used[:n_real]] if degree is not None else degree
     pinch = int(((topo.vertex_fans > 1) & ~topo.vertex_on_nonmanifold_edge).sum())
     return {

@@ -103,6 +103,19 @@ class Context:
         """Positions of the topology's vertex ids (virtual ones included)."""
         return self.points if self.points is not None else self.mesh.vertices[self.file_vertex]
 
+    def polygon_sides(self) -> Any:
+        """Which topology edges are polygon sides (computed once per file)."""
+        if "sides" not in self.cache:
+            self.cache["sides"] = self.polygon_shape.side_mask(self.topo.edges)
+        return self.cache["sides"]
+
+    def polygon_degree(self) -> Any:
+        """Real vertices' degrees in the polygon mesh (their distinct sides)."""
+        import numpy as np
+
+        sides = self.topo.edges[self.polygon_sides()]
+        return np.bincount(sides.reshape(-1), minlength=self.real_vertices)[: self.real_vertices]
+
     def measured_component(self) -> Any:
         """The component of each measured (geometry) face."""
         if self.geometry_component is not None:

@@ -41,7 +41,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     excess = int((counts[counts > 2] - 2).sum())
     if ctx.polygon_shape is not None:
         # Σ|f| = 2E over the polygons' sides (the virtual edges inside polygons are not edges)
-        sides = topo.edges[:, 1] < ctx.real_vertices
+        sides = ctx.polygon_sides()
         incidences, edges = int(counts[sides].sum()), int(sides.sum())
         if topo.n_faces == 0 or incidences == 2 * edges:
             return

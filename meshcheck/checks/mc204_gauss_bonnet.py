@@ -43,10 +43,6 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
         return
     n = ctx.real_vertices  # a polygon mesh's virtual vertices carry no angles
     angle_sum = geom.vertex_angle_sum[:n]
-    if ctx.polygon_shape is not None:  # each polygon's own angles, not its fan's
-        from meshcheck.polygons import corner_angle_sums
-
-        angle_sum = corner_angle_sums(ctx.polygon_shape, ctx.positions()[:n])
     corners = topo.faces.reshape(-1)
     used = np.zeros(n, dtype=bool)
     used[corners[corners < n]] = True
@@ -57,7 +53,15 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     chi = ctx.stats["euler_characteristic"]
     expected = 2 * np.pi * chi
     tolerance = 1e-9 * (3 * topo.n_faces) + 1e-9
-    if not np.isfinite(defect) or abs(defect - expected) > tolerance:
+    failed = not np.isfinite(defect) or abs(defect - expected) > tolerance
+    if failed and ctx.polygon_shape is not None:
+        # the fan's angles fold in a concave or keyhole polygon: judge each polygon's own
+        from meshcheck.polygons import corner_angle_sums
+
+        angle_sum = corner_angle_sums(ctx.polygon_shape, ctx.positions()[:n])
+        defect = float((full - angle_sum)[used].sum())
+        failed = not np.isfinite(defect) or abs(defect - expected) > tolerance
+    if failed:
         # shown to the tolerance: digits below it are rounding noise, not information
         places = max(0, int(-np.floor(np.log10(tolerance / np.pi))))
         shown = round(defect / np.pi, places) + 0.0  # + 0.0 turns -0.0 into 0.0

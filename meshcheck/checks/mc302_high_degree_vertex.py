@@ -36,10 +36,8 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     degree = ctx.topo.vertex_degree
-    if ctx.polygon_shape is not None:  # a polygon mesh: its spokes are not edges of the file
-        from meshcheck.polygons import real_degree
-
-        degree = real_degree(ctx.topo.edges, degree, ctx.real_vertices)
+    if ctx.polygon_shape is not None:  # a polygon mesh: only its sides are edges of the file
+        degree = ctx.polygon_degree()
     limit = ctx.options.high_degree
     high = np.flatnonzero(degree > limit)
     if high.size:
