@@ -279,3 +279,52 @@ def corner_angle_sums(shape: PolygonTopology, points: np.ndarray) -> np.ndarray:
     measured[shape.degenerate_polygons] = False
     keep = measured[polygon]
     return np.bincount(cycles[keep], weights=angle[keep], minlength=shape.n_real)[: shape.n_real]
+
+
+def folded_polygons(
+    shape: PolygonTopology,
+    points: np.ndarray,
+    fan_polygon: np.ndarray,
+    fan_cross: np.ndarray,
+) -> np.ndarray:
+    """Polygons (4+ sides) whose outline folds over itself in their own plane, so no
+    triangulation of them lies in that plane: their interior angles, measured in the plane of
+    Newell's normal, do not sum to (n − 2)π (a twisted "bowtie" quad), or they enclose no area.
+
+    Only polygons with a fan triangle facing against the polygon's normal are measured
+    (convex ones never are): `fan_polygon` and `fan_cross` give each measured fan triangle's
+    polygon and (un-normalised) normal."""
+    n_poly = shape.n_polygons
+    area = np.zeros((n_poly, 3))
+    np.add.at(area, fan_polygon, fan_cross)
+    against = np.einsum("ij,ij->i", fan_cross, area[fan_polygon]) <= 0
+    suspect = np.zeros(n_poly, dtype=bool)
+    suspect[fan_polygon[against]] = True
+    suspect &= shape.sizes >= 4
+    suspect[shape.degenerate_polygons] = False  # MC104's, not a fold
+    ids = np.flatnonzero(suspect)
+    if not ids.size:
+        return ids
+    sizes = shape.sizes
+    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    corners = _corners_of(ids, starts, sizes)
+    nxt = _next_corner(starts, sizes)
+    prv = np.empty_like(nxt)
+    prv[nxt] = np.arange(nxt.size)
+    cyc = shape.cycles
+    here, before, after = points[cyc[corners]], points[cyc[prv[corners]]], points[cyc[nxt[corners]]]
+    owner = np.repeat(np.arange(ids.size), sizes[ids])
+    with np.errstate(all="ignore"):
+        normal = area[ids] / np.linalg.norm(area[ids], axis=1, keepdims=True)
+        u = normal[owner]
+        e1, e2 = before - here, after - here
+        e1 = e1 - np.einsum("ij,ij->i", e1, u)[:, None] * u
+        e2 = e2 - np.einsum("ij,ij->i", e2, u)[:, None] * u
+        angle = np.arctan2(
+            np.einsum("ij,ij->i", np.cross(e2, e1), u), np.einsum("ij,ij->i", e1, e2)
+        )
+        angle = np.where(angle < 0, angle + 2 * np.pi, angle)
+        total = np.bincount(owner, weights=angle, minlength=ids.size)
+    expected = (sizes[ids] - 2) * np.pi
+    bad = ~(np.abs(total - expected) <= 1e-6 * sizes[ids])  # NaN (no area) counts as folded
+    return ids[bad]

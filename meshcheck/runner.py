@@ -333,6 +333,8 @@ def _analyse_polygons(
         points=np.concatenate([points_real, shape.virtual_points]),
         n_real=n_real,
         polygon_shape=shape,
+        polygon_of_geometry=polygon_of_fan[geo_faces],
+        lead_fans=fan_lead,
         cache={"sides": sides},
     )
     findings = tuple(sorted(_run_checks(ctx, options), key=_finding_order))

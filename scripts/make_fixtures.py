@@ -1349,6 +1349,31 @@ def catalogue_fixtures() -> Fixtures:
             volume_sign=None,
         ),
     )
+    # A twisted ("bowtie") quad: the unit square's corners written in the order
+    # (0,0), (1,1), (1,0), (0,1), so its outline crosses itself. One open polygon: V = 4,
+    # E = 4 sides, all boundary, one loop, chi = 4 - 4 + 1 = 1.
+    out["folded_quad.obj"] = (
+        obj_text([(0, 0, 0), (1, 1, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2, 3)], ["a bowtie quad"]),
+        expect(
+            "One quad whose outline crosses itself (a bowtie): it folds over itself in its plane",
+            vertices=4,
+            faces=2,
+            polygons=1,
+            edges=4,
+            boundary_edges=4,
+            non_manifold_edges=0,
+            boundary_loops=1,
+            euler_characteristic=1,
+            components=1,
+            genus=0,
+            closed=False,
+            non_manifold_vertices=0,
+            duplicate_faces=0,
+            unreferenced_vertices=0,
+            duplicate_vertices=0,
+            volume_sign=None,
+        ),
+    )
     tiny = [(0.02 * x, 0.02 * y, 0.02 * z) for x, y, z in CUBE_V]
     out["tiny_cube_in_metres.stl"] = (
         stl_binary("a 20 mm cube written in metres", tiny, CUBE_T),

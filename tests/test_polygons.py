@@ -116,3 +116,11 @@ def test_a_keyhole_polygon_is_an_annulus() -> None:
 def test_triangle_files_count_as_before() -> None:
     stats = meshcheck.check_file(str(FIXTURES / "torus.obj")).stats
     assert (stats["faces"], stats["polygons"], stats["edges"]) == (96, 96, 144)
+
+
+def test_a_twisted_quad_is_a_folded_polygon() -> None:
+    report = meshcheck.check_file(str(FIXTURES / "folded_quad.obj"))
+    folded = next(f for f in report.findings if f.code == "MC106")
+    assert (folded.count, folded.sample) == (1, (0,))
+    for name in ("keyhole_polygon.obj", "valence2_quads.obj", "ngons.obj", "crlf_quads.obj"):
+        assert "MC106" not in {f.code for f in meshcheck.check_file(str(FIXTURES / name)).findings}

@@ -39,6 +39,7 @@ _MODULE_NAMES = (
     "mc103_duplicate_face",
     "mc104_degenerate_face",
     "mc105_hairline_crack",
+    "mc106_folded_polygon",
     "mc201_edge_face_identity",
     "mc202_heawood_bound",
     "mc203_unexpected_genus",

@@ -93,6 +93,8 @@ class Context:
     points: Any = None  # (V_topo, 3) positions of the topology's vertices
     n_real: int | None = None  # welded vertices (the rest are virtual)
     polygon_shape: Any = None  # meshcheck.polygons.PolygonTopology of a polygon mesh
+    polygon_of_geometry: Any = None  # (F_g,) polygon of each measured fan triangle
+    lead_fans: Any = None  # (P,) first fan triangle (index in mesh.faces) of each polygon
 
     @property
     def real_vertices(self) -> int:

@@ -1,0 +1,58 @@
+"""Polygons whose outline folds over itself: no triangulation lies in their own plane.
+
+What it detects:
+    Polygons of 4+ sides whose corners, seen in the polygon's own plane (Newell's normal),
+    make an outline that crosses or folds over itself — a twisted "bowtie" quad — or that
+    encloses no area. Their interior angles do not sum to (n − 2)π. Concave polygons and
+    keyholes are fine; so are slightly non-planar quads.
+
+Why it matters:
+    Such a polygon has no inside: every tool triangulates it differently, so area, volume,
+    normals and what a slicer fills depend on the tool. meshcheck measures it on its fan
+    triangles, which overlap.
+
+Example:
+    `fixtures/folded_quad.obj`: a quad whose corners are written in the order (0,0,0),
+    (1,1,0), (1,0,0), (0,1,0).
+
+How to fix:
+    Reorder the polygon's corners, or split it into triangles, in the modelling tool.
+
+Options:
+    None.
+"""
+
+from collections.abc import Iterator
+
+from meshcheck.checks.base import Context, plural
+from meshcheck.findings import Diagnostic
+
+CODE = "MC106"
+NAME = "folded-polygon"
+SEVERITY = "warning"
+SUMMARY = "Polygons whose outline folds over itself in their own plane (a twisted quad)."
+
+
+def run(ctx: Context) -> Iterator[Diagnostic]:
+    shape = ctx.polygon_shape
+    if shape is None or not ctx.geom.finite or ctx.geometry_faces is None:
+        return
+    from meshcheck.polygons import folded_polygons
+
+    fan_polygon = ctx.polygon_of_geometry
+    folded = folded_polygons(
+        shape, ctx.positions()[: ctx.real_vertices], fan_polygon, ctx.geom.cross
+    )
+    if folded.size:
+        import numpy as np
+
+        records = np.unique(ctx.mesh.face_source[ctx.lead_fans[folded]])
+        n = int(folded.size)
+        one = n == 1
+        yield Diagnostic(
+            n,
+            f"{plural(n, 'polygon')} {'folds' if one else 'fold'} over "
+            f"{'itself' if one else 'themselves'} in {'its' if one else 'their'} own plane (no "
+            "triangulation lies in it): area, volume and normals there are the fan's",
+            tuple(int(r) for r in records[: ctx.options.sample_size]),
+        )
