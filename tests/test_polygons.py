@@ -124,3 +124,50 @@ def test_a_twisted_quad_is_a_folded_polygon() -> None:
     assert (folded.count, folded.sample) == (1, (0,))
     for name in ("keyhole_polygon.obj", "valence2_quads.obj", "ngons.obj", "crlf_quads.obj"):
         assert "MC106" not in {f.code for f in meshcheck.check_file(str(FIXTURES / name)).findings}
+
+
+def _valence2_variant(tmp_path, reverse) -> str:
+    rows = (FIXTURES / "valence2_quads.obj").read_text().splitlines()
+    out, k = [], 0
+    for row in rows:
+        if row.startswith("f "):
+            corners = row.split()[1:]
+            out.append("f " + " ".join(corners[::-1] if reverse(k) else corners))
+            k += 1
+        else:
+            out.append(row)
+    path = tmp_path / "variant.obj"
+    path.write_text("\n".join(out) + "\n")
+    return str(path)
+
+
+def _fix(source: str, out: str) -> dict:
+    import json
+
+    from click.testing import CliRunner
+
+    from meshcheck.repair.command import fix
+
+    result = CliRunner().invoke(fix, [source, "-o", out, "--no-verify", "--format", "json"])
+    return json.loads(result.output)
+
+
+def test_fix_turns_an_inside_out_polygon_mesh_and_keeps_its_polygons(tmp_path) -> None:
+    source = _valence2_variant(tmp_path, lambda k: True)
+    assert "MC403" in {f.code for f in meshcheck.check_file(source).findings}
+    report = _fix(source, str(tmp_path / "out.obj"))
+    steps = {s["name"]: s["status"] for s in report["steps"]}
+    assert report["proof"]["fixed"] == ["MC403"] and steps["outward"] == "applied"
+    written = meshcheck.check_file(str(tmp_path / "out.obj"))
+    assert written.findings == () and written.stats["polygons"] == 7
+
+
+def test_fix_orients_one_reversed_quad_as_one_polygon(tmp_path) -> None:
+    source = _valence2_variant(tmp_path, lambda k: k == 6)
+    found = {f.code: f for f in meshcheck.check_file(source).findings}
+    assert found["MC402"].count == 1 and found["MC402"].sample == (6,)
+    report = _fix(source, str(tmp_path / "out.obj"))
+    steps = {s["name"]: s["status"] for s in report["steps"]}
+    assert report["proof"]["fixed"] == ["MC402"]
+    assert (steps["orient"], steps["outward"]) == ("applied", "no change")
+    assert meshcheck.check_file(str(tmp_path / "out.obj")).findings == ()

@@ -41,9 +41,14 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     faces_of = topo.half_edge_edge.reshape(-1, 3)
     on_bad = np.isin(faces_of, topo.inconsistent_edges) & ~topo.face_in_nonorientable[:, None]
     edges = int(np.unique(faces_of[on_bad]).size)
+    count = int(flip.size)
+    if ctx.polygon_shape is not None:  # whole polygons flip: count them, and only sides
+        count = int(np.unique(ctx.polygon_shape.polygon_of_tri[flip]).size)
+        sides = np.flatnonzero(ctx.polygon_sides())
+        edges = int(np.isin(np.unique(faces_of[on_bad]), sides).sum())
     yield Diagnostic(
-        int(flip.size),
+        count,
         f"{plural(edges, 'edge')} traversed twice the same way; flipping "
-        f"{plural(int(flip.size), 'face')} makes the winding consistent",
+        f"{plural(count, 'face')} makes the winding consistent",
         ctx.face_sample(flip),
     )

@@ -206,7 +206,65 @@ def _topology(state: MeshState) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray
     analysed = np.flatnonzero(~degenerate_mask(topo_faces)) if state.n_faces else topo_faces[:0, 0]
     positions = np.zeros((count, 3))
     positions[groups] = state.vertices
+    if state.n_faces and _has_polygons(state):
+        return _polygon_topology(state, topo_faces, analysed, count, positions)
     return build(topo_faces[analysed], count), analysed, topo_faces, positions
+
+
+def _polygon_topology(
+    state: MeshState, topo_faces: np.ndarray, analysed: np.ndarray, count: int, positions: Any
+) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
+    """The topology of a state that still holds input polygons, judged by their sides (as
+    `check` judges them, see meshcheck.polygons), expressed per analysed fan face: a face
+    takes its polygon's component and flip. Polygons that lost a fan triangle are judged as
+    their remaining triangles."""
+    from dataclasses import replace
+
+    from meshcheck.polygons import build as polygon_build
+    from meshcheck.topology import build
+
+    poly, fan = state.per_face["polygon"], state.per_face["fan"]
+    n = poly.size
+    known = poly >= 0
+    per_poly = np.bincount(poly[known]) if known.any() else np.zeros(0, dtype=np.int64)
+    sides = state.extras.polygon_sizes
+    full = np.zeros(per_poly.size, dtype=bool)
+    if sides.size >= per_poly.size:
+        full = per_poly == np.maximum(sides[: per_poly.size] - 2, 0)
+    flipped = state.per_face["flipped"]
+    if per_poly.size:  # a polygon flipped in part is judged as its triangles
+        turned = np.bincount(poly[known], weights=flipped[known], minlength=per_poly.size)
+        full &= (turned == 0) | (turned == per_poly)
+    intact = known & full[np.maximum(poly, 0)] if per_poly.size else known & False
+    unit = np.where(intact, poly, per_poly.size + np.arange(n))
+    order = np.lexsort((np.where(intact, fan, 0), unit))
+    # an intact flipped polygon: read its fan as written, then turn its triangles back over
+    as_written = topo_faces.copy()
+    undo = intact & flipped
+    as_written[undo] = as_written[undo][:, [0, 2, 1]]
+    shape = polygon_build(as_written[order], unit[order], count, positions)
+    lead_sorted = np.ones(n, dtype=bool)
+    lead_sorted[1:] = unit[order][1:] != unit[order][:-1]
+    unit_turned = undo[order][lead_sorted]  # per unit, in sorted order
+    tri = shape.tri.copy()
+    back = unit_turned[shape.polygon_of_tri]
+    tri[back] = tri[back][:, [0, 2, 1]]
+    topo = build(tri, count + shape.n_virtual)
+    # each analysed face: its unit's first topology triangle
+    rank = np.empty(n, dtype=np.int64)
+    rank[order] = np.arange(n)
+    unit_index = np.cumsum(lead_sorted) - 1  # per sorted face: its unit's index among units
+    tri_of_face = shape.first_tri[unit_index[rank[analysed]]]
+    has = tri_of_face >= 0
+    pick = np.maximum(tri_of_face, 0)
+    per_face = replace(
+        topo,
+        faces=topo_faces[analysed],
+        face_component=np.where(has, topo.face_component[pick], 0),
+        face_flip=has & topo.face_flip[pick],
+        face_in_nonorientable=has & topo.face_in_nonorientable[pick],
+    )
+    return per_face, analysed, topo_faces, positions
 
 
 def orient(state: MeshState, again: bool = False) -> tuple[MeshState, StepRecord, int]:
