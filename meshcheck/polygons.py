@@ -328,3 +328,109 @@ def folded_polygons(
     expected = (sizes[ids] - 2) * np.pi
     bad = ~(np.abs(total - expected) <= 1e-6 * sizes[ids])  # NaN (no area) counts as folded
     return ids[bad]
+
+
+def inner_triangulation(
+    shape: PolygonTopology, fan: np.ndarray, fan_polygon: np.ndarray, points: np.ndarray
+) -> np.ndarray:
+    """The fan triangles with each polygon's replaced, row for row, by a triangulation whose
+    diagonals stay inside it — for geometry (area, zero-area and needle faces, normals).
+
+    Quads take their shorter diagonal, or the one from a reflex corner; concave polygons of
+    5+ sides are ear-clipped in their own plane (a loop over those polygons only, which are
+    rare); convex ones keep their fan (its diagonals are inside). Keyholes keep their fan."""
+    out = fan.copy()
+    sizes, cycles = shape.sizes, shape.cycles
+    if not sizes.size or not (sizes >= 4).any():
+        return out
+    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    first_row = np.flatnonzero(np.concatenate(([True], fan_polygon[1:] != fan_polygon[:-1])))
+    simple = sizes >= 4
+    simple[shape.degenerate_polygons] = False
+    _, distinct = _repeats(cycles, sizes, starts)
+    simple &= distinct == sizes
+    reflex = _reflex_corners(shape, points, starts)
+    quads = np.flatnonzero(simple & (sizes == 4))
+    if quads.size:
+        c = cycles[starts[quads][:, None] + np.arange(4)]
+        p = points[c]
+        d02 = np.linalg.norm(p[:, 0] - p[:, 2], axis=1)
+        d13 = np.linalg.norm(p[:, 1] - p[:, 3], axis=1)
+        r = reflex[starts[quads][:, None] + np.arange(4)]
+        use13 = (r[:, 1] | r[:, 3]) | (~(r[:, 0] | r[:, 2]) & (d13 < d02))
+        rows = first_row[quads[use13]]
+        q = c[use13]
+        out[rows] = np.stack([q[:, 1], q[:, 2], q[:, 3]], axis=1)
+        out[rows + 1] = np.stack([q[:, 1], q[:, 3], q[:, 0]], axis=1)
+    concave = simple & (sizes >= 5)
+    concave &= (
+        np.bincount(np.repeat(np.arange(sizes.size), sizes), weights=reflex, minlength=sizes.size)
+        > 0
+    )
+    for poly in np.flatnonzero(concave & (sizes <= 10_000)):  # rare: one loop per such polygon
+        ring = cycles[starts[poly] : starts[poly] + sizes[poly]]
+        triangles = _ear_clip(ring, points)
+        if triangles is not None:
+            out[first_row[poly] : first_row[poly] + len(triangles)] = triangles
+    return out
+
+
+def _reflex_corners(shape: PolygonTopology, points: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Per corner of every cycle: whether its interior angle, in the polygon's plane, exceeds π."""
+    sizes, cycles = shape.sizes, shape.cycles
+    nxt = _next_corner(starts, sizes)
+    prv = np.empty_like(nxt)
+    prv[nxt] = np.arange(nxt.size)
+    here, after = points[cycles], points[cycles[nxt]]
+    owner = np.repeat(np.arange(sizes.size), sizes)
+    with np.errstate(all="ignore"):
+        normal = np.add.reduceat(np.cross(here, after), starts, axis=0)
+        turn = np.cross(here - points[cycles[prv]], after - here)  # left turns are convex
+        return np.einsum("ij,ij->i", turn, normal[owner]) < 0
+
+
+def _ear_clip(ring: np.ndarray, points: np.ndarray) -> np.ndarray | None:
+    """Triangles of a simple polygon by ear clipping in its own plane (None if it fails)."""
+    p3 = points[ring]
+    normal = np.cross(p3, np.roll(p3, -1, axis=0)).sum(axis=0)
+    length = np.linalg.norm(normal)
+    if not np.isfinite(length) or length == 0:
+        return None
+    w = normal / length
+    u = np.cross(w, [1.0, 0.0, 0.0] if abs(w[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(w, u)
+    xy = np.stack([p3 @ u, p3 @ v], axis=1)
+    left = list(range(len(ring)))
+    triangles = []
+
+    def cross(o: int, a: int, b: int) -> float:
+        return float(
+            (xy[a, 0] - xy[o, 0]) * (xy[b, 1] - xy[o, 1])
+            - (xy[a, 1] - xy[o, 1]) * (xy[b, 0] - xy[o, 0])
+        )
+
+    guard = 0
+    while len(left) > 3 and guard < 4 * len(ring) ** 2:
+        guard += 1
+        for k in range(len(left)):
+            a, b, c = left[k - 1], left[k], left[(k + 1) % len(left)]
+            if cross(a, b, c) <= 0:
+                continue  # reflex or flat corner: not an ear
+            inside = False
+            for other in left:
+                if other in (a, b, c):
+                    continue
+                if cross(a, b, other) >= 0 and cross(b, c, other) >= 0 and cross(c, a, other) >= 0:
+                    inside = True
+                    break
+            if not inside:
+                triangles.append((ring[a], ring[b], ring[c]))
+                del left[k]
+                break
+        else:
+            return None
+    if len(left) != 3:
+        return None
+    triangles.append((ring[left[0]], ring[left[1]], ring[left[2]]))
+    return np.array(triangles, dtype=np.int64)

@@ -262,20 +262,22 @@ def _analyse_polygons(
     path: str, options: CheckOptions, mesh: Any, welded: Any, faces: Any, clock: Any
 ) -> FileReport:
     """A file with polygons of 4+ sides: topology on the polygons' sides (see
-    `meshcheck.polygons`), geometry on the fan triangles."""
+    `meshcheck.polygons`), geometry on a triangulation inside each polygon."""
     import numpy as np
 
     from meshcheck import geometry, stats, topology
     from meshcheck.checks.base import Context
-    from meshcheck.polygons import build
+    from meshcheck.polygons import build, inner_triangulation
 
     n_real = welded.n_welded
     file_vertex = _first_file_vertex(welded.remap, n_real)
     points_real = mesh.vertices[file_vertex]
     shape = build(faces, mesh.face_source, n_real, points_real)
-    degenerate = topology.degenerate_mask(faces)  # fan triangles: geometry leaves them out
+    # geometry on a triangulation whose diagonals stay inside each polygon, row for row
+    inner = inner_triangulation(shape, faces, mesh.face_source, points_real)
+    degenerate = topology.degenerate_mask(inner)  # geometry leaves these out
     geo_faces = np.flatnonzero(~degenerate)
-    geo_tri = faces[geo_faces]
+    geo_tri = inner[geo_faces]
     seen = np.zeros(n_real, dtype=bool)
     seen[faces.reshape(-1)] = True
     used_any = int(seen.sum())

@@ -171,3 +171,19 @@ def test_fix_orients_one_reversed_quad_as_one_polygon(tmp_path) -> None:
     assert report["proof"]["fixed"] == ["MC402"]
     assert (steps["orient"], steps["outward"]) == ("applied", "no change")
     assert meshcheck.check_file(str(tmp_path / "out.obj")).findings == ()
+
+
+def test_geometry_triangulates_inside_a_concave_polygon(tmp_path) -> None:
+    # the square [0,4]^2 with a notch to (2,1) cut into its top side: area 16 − 6 = 10; a fan
+    # from (0,0) would count 14 (one of its triangles lies outside the polygon)
+    path = tmp_path / "notch.obj"
+    path.write_text("v 0 0 0\nv 4 0 0\nv 4 4 0\nv 2 1 0\nv 0 4 0\nf 1 2 3 4 5\n")
+    stats = meshcheck.check_file(str(path)).stats
+    assert stats["area"] == 10.0 and stats["polygons"] == 1 and stats["faces"] == 3
+
+
+def test_a_concave_quad_is_split_from_its_reflex_corner(tmp_path) -> None:
+    # an arrowhead (0,0) (2,1) (4,0) (2,3): the diagonal 0–2 runs outside it; area 4
+    path = tmp_path / "dart.obj"
+    path.write_text("v 0 0 0\nv 2 1 0\nv 4 0 0\nv 2 3 0\nf 1 2 3 4\n")
+    assert meshcheck.check_file(str(path)).stats["area"] == 4.0

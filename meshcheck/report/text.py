@@ -49,7 +49,8 @@ def _faces_in_chi(stats: dict[str, Any]) -> str:
     (its edges are their sides), or the non-degenerate triangles."""
     polygons = stats.get("polygons", stats["faces"])
     if polygons != stats["faces"]:
-        return f" ({polygons - stats['degenerate_faces']} polygons in χ)"
+        counted = polygons - stats["degenerate_faces"]
+        return f" ({counted} polygon{'s' if counted != 1 else ''} in χ)"
     if stats.get("degenerate_faces"):
         return f" ({stats['faces'] - stats['degenerate_faces']} in χ)"
     return ""
