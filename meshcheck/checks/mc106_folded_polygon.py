@@ -8,8 +8,8 @@ What it detects:
 
 Why it matters:
     Such a polygon has no inside: every tool triangulates it differently, so area, volume,
-    normals and what a slicer fills depend on the tool. meshcheck measures it on its fan
-    triangles, which overlap.
+    normals and what a slicer fills depend on the tool; meshcheck's own triangles of it
+    overlap.
 
 Example:
     `fixtures/folded_quad.obj`: a quad whose corners are written in the order (0,0,0),
@@ -53,6 +53,6 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
             n,
             f"{plural(n, 'polygon')} {'folds' if one else 'fold'} over "
             f"{'itself' if one else 'themselves'} in {'its' if one else 'their'} own plane (no "
-            "triangulation lies in it): area, volume and normals there are the fan's",
+            "triangulation lies in it): area, volume and normals there depend on the tool",
             tuple(int(r) for r in records[: ctx.options.sample_size]),
         )
