@@ -435,3 +435,11 @@ def test_fix_without_the_repair_extra_says_how_to_install_it(tmp_path, monkeypat
     assert result.exit_code == 2 and "--no-verify" not in result.output.split("installed")[1]
     code, report = run(source, "-o", str(out), "--no-verify")  # the default steps need no engine
     assert code == 0 and report["written"] and report["proof"]["fixed"] == ["MC402"]
+
+
+def test_an_engine_that_exits_is_a_failure_said_in_words_not_a_crash() -> None:
+    # sys.exit(dict) inside the job: SystemExit used to end the child without a result, so the
+    # parent saw "crashed (status 1)" or not depending on when — now the child always answers
+    with pytest.raises(engines.EngineError) as failed:
+        engines.run_job("test", "sys:exit", {"a": 1}, engines.Limits(timeout=60))
+    assert failed.value.code == "MC021" and "SystemExit" in failed.value.message

@@ -51,13 +51,26 @@ def main(payload_path: str, result_path: str) -> int:
         outcome = {"result": function(job["payload"])}
     except MemoryError:
         outcome = {"memory_error": True}
-    except Exception as error:  # the engine said no: report its words to the parent
+    except BaseException as error:  # the engine said no (or exited): report its words
         outcome = {"error": f"{type(error).__name__}: {error}"[:1000]}
-    temp = result_path + ".part"
-    with open(temp, "wb") as handle:
-        pickle.dump(outcome, handle, protocol=pickle.HIGHEST_PROTOCOL)
-    os.replace(temp, result_path)
+    _write(result_path, outcome)
     return 0
+
+
+def _write(result_path: str, outcome: dict) -> None:
+    """Write the outcome; if even that runs out of memory (a big result under the address-space
+    limit), write the small answer that says so — the parent must always learn what happened
+    from a result, never from how the process ended (that made the code depend on timing)."""
+    temp = result_path + ".part"
+    try:
+        with open(temp, "wb") as handle:
+            pickle.dump(outcome, handle, protocol=pickle.HIGHEST_PROTOCOL)
+    except MemoryError:
+        outcome = None
+    if outcome is None:
+        with open(temp, "wb") as handle:
+            pickle.dump({"memory_error": True}, handle, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(temp, result_path)
 
 
 if __name__ == "__main__":
