@@ -338,7 +338,8 @@ def inner_triangulation(
 
     Quads take their shorter diagonal, or the one from a reflex corner; concave polygons of
     5+ sides are ear-clipped in their own plane (a loop over those polygons only, which are
-    rare); convex ones keep their fan (its diagonals are inside). Keyholes keep their fan."""
+    rare), keyholes too (a vertex visited twice is one corner for the inside test); convex ones
+    keep their fan (its diagonals are inside). A polygon the clipping fails on keeps its fan."""
     out = fan.copy()
     sizes, cycles = shape.sizes, shape.cycles
     if not sizes.size or not (sizes >= 4).any():
@@ -348,6 +349,7 @@ def inner_triangulation(
     simple = sizes >= 4
     simple[shape.degenerate_polygons] = False
     _, distinct = _repeats(cycles, sizes, starts)
+    keyhole = simple & (distinct < sizes)  # weakly simple: ear-clipped below
     simple &= distinct == sizes
     reflex = _reflex_corners(shape, points, starts)
     quads = np.flatnonzero(simple & (sizes == 4))
@@ -367,6 +369,7 @@ def inner_triangulation(
         np.bincount(np.repeat(np.arange(sizes.size), sizes), weights=reflex, minlength=sizes.size)
         > 0
     )
+    concave |= keyhole
     for poly in np.flatnonzero(concave & (sizes <= 10_000)):  # rare: one loop per such polygon
         ring = cycles[starts[poly] : starts[poly] + sizes[poly]]
         triangles = _ear_clip(ring, points)
@@ -419,8 +422,8 @@ def _ear_clip(ring: np.ndarray, points: np.ndarray) -> np.ndarray | None:
                 continue  # reflex or flat corner: not an ear
             inside = False
             for other in left:
-                if other in (a, b, c):
-                    continue
+                if other in (a, b, c) or ring[other] in (ring[a], ring[b], ring[c]):
+                    continue  # a corner, or a keyhole's second visit of one
                 if cross(a, b, other) >= 0 and cross(b, c, other) >= 0 and cross(c, a, other) >= 0:
                     inside = True
                     break

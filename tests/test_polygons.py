@@ -111,6 +111,7 @@ def test_a_keyhole_polygon_is_an_annulus() -> None:
         0,
         3,
     )
+    assert stats["area"] == 8.0  # 3 × 3 less the 1 × 1 hole: ear-clipped, not fanned (12)
 
 
 def test_triangle_files_count_as_before() -> None:
