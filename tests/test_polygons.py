@@ -188,3 +188,13 @@ def test_a_concave_quad_is_split_from_its_reflex_corner(tmp_path) -> None:
     path = tmp_path / "dart.obj"
     path.write_text("v 0 0 0\nv 2 1 0\nv 4 0 0\nv 2 3 0\nf 1 2 3 4\n")
     assert meshcheck.check_file(str(path)).stats["area"] == 4.0
+
+
+def test_fix_leaves_a_valid_valence_two_quad_mesh_whole(tmp_path) -> None:
+    # the fans' repeated triangle used to be removed as a "duplicate", cutting two holes
+    report = _fix(str(FIXTURES / "valence2_quads.obj"), str(tmp_path / "out.obj"))
+    steps = {s["name"]: s["status"] for s in report["steps"]}
+    assert steps["remove-duplicate-faces"] == "no change" and report["written"]
+    written = meshcheck.check_file(str(tmp_path / "out.obj"))
+    assert written.findings == () and written.stats["boundary_edges"] == 0
+    assert written.stats["polygons"] == 7
