@@ -40,6 +40,23 @@ class _Worker:
     started: float = 0.0
 
 
+def prepare_worker(memory_limit: int) -> None:
+    """What every process that analyses files for a supervisor sets first (local workers and
+    Dask helpers alike): Ctrl-C is the supervisor's, one BLAS thread, the memory limit."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the supervisor handles Ctrl-C
+    # a worker analyses one file at a time on one core: BLAS thread pools of libraries loaded
+    # later (scipy, via numba) would only cost memory, and under --max-memory fail noisily
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    if memory_limit:
+        try:
+            import resource
+
+            resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
+        except (ImportError, ValueError, OSError):
+            pass
+
+
 def _worker_main(
     conn: Connection,
     memory_limit: int,
@@ -61,20 +78,9 @@ def _worker_main(
     # a crash of this worker is the supervisor's MC014 record, not a C-level dump on the
     # user's terminal (faulthandler is on when a test runner or -X faulthandler forked us)
     faulthandler.disable()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the supervisor handles Ctrl-C
+    prepare_worker(memory_limit)
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_DFL)
-    # a worker analyses one file at a time on one core: BLAS thread pools of libraries loaded
-    # later (scipy, via numba) would only cost memory, and under --max-memory fail noisily
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    if memory_limit:
-        try:
-            import resource
-
-            resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
-        except (ImportError, ValueError, OSError):
-            pass
     from meshcheck.runner import check_path
 
     while True:

@@ -19,7 +19,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -451,16 +450,9 @@ def _helper_main(tasks: Any, results: Any, parent: int, memory_limit: int) -> No
     """In the helper: the local worker's set-up, then check_path on file after file."""
     import threading
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a local worker: the supervisor decides
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    if memory_limit:
-        try:
-            import resource
+    from meshcheck.batch import prepare_worker
 
-            resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
-        except (ImportError, ValueError, OSError):
-            pass
+    prepare_worker(memory_limit)  # as a local worker
     threading.Thread(target=_leave_with, args=(parent,), daemon=True).start()
     from meshcheck.runner import check_path
 

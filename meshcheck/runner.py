@@ -244,18 +244,7 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
         zero_area=zero_area,
         file_vertex=file_vertex,
     )
-    findings = tuple(sorted(_run_checks(ctx, options), key=_finding_order))
-    clock.lap("checks")
-    return FileReport(
-        path=path,
-        status="ok",
-        format=mesh.source.format,
-        stats=file_stats,
-        findings=findings,
-        source=_source_dict(mesh),
-        timings=clock.marks if options.timings else None,
-        verdict=verdict(file_stats, findings, int((~topo.loop_closed).sum())),
-    )
+    return _checked(ctx, clock)
 
 
 def _analyse_polygons(
@@ -339,17 +328,22 @@ def _analyse_polygons(
         lead_fans=fan_lead,
         cache={"sides": sides},
     )
-    findings = tuple(sorted(_run_checks(ctx, options), key=_finding_order))
+    return _checked(ctx, clock)
+
+
+def _checked(ctx: Any, clock: Any) -> FileReport:
+    """Run the catalogue on a built Context and assemble the file's report."""
+    findings = tuple(sorted(_run_checks(ctx, ctx.options), key=_finding_order))
     clock.lap("checks")
     return FileReport(
-        path=path,
+        path=ctx.path,
         status="ok",
-        format=mesh.source.format,
-        stats=file_stats,
+        format=ctx.mesh.source.format,
+        stats=ctx.stats,
         findings=findings,
-        source=_source_dict(mesh),
-        timings=clock.marks if options.timings else None,
-        verdict=verdict(file_stats, findings, int((~topo.loop_closed).sum())),
+        source=_source_dict(ctx.mesh),
+        timings=clock.marks if ctx.options.timings else None,
+        verdict=verdict(ctx.stats, findings, int((~ctx.topo.loop_closed).sum())),
     )
 
 
