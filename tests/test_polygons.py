@@ -198,3 +198,22 @@ def test_fix_leaves_a_valid_valence_two_quad_mesh_whole(tmp_path) -> None:
     written = meshcheck.check_file(str(tmp_path / "out.obj"))
     assert written.findings == () and written.stats["boundary_edges"] == 0
     assert written.stats["polygons"] == 7
+
+
+def test_fix_writes_a_keyhole_polygon_back_whole(tmp_path) -> None:
+    import json
+
+    from click.testing import CliRunner
+
+    from meshcheck.repair.command import fix
+
+    out = tmp_path / "out.obj"
+    source = str(FIXTURES / "keyhole_polygon.obj")
+    result = CliRunner().invoke(
+        fix, [source, "-o", str(out), "--allow-open", "--no-verify", "--format", "json"]
+    )
+    report = json.loads(result.output)
+    steps = {s["name"]: s["status"] for s in report["steps"]}
+    assert report["written"] and steps["remove-degenerate-faces"] == "no change"
+    stats = meshcheck.check_file(str(out)).stats
+    assert (stats["polygons"], stats["edges"], stats["area"]) == (1, 9, 8.0)

@@ -136,6 +136,22 @@ def remove_duplicate_faces(state: MeshState) -> tuple[MeshState, StepRecord]:
     )
 
 
+def _fan_artifacts(state: MeshState, topo: np.ndarray) -> np.ndarray:
+    """Fan triangles (p0, p_k+1, p_k+2) whose repeated vertex is no zero-length side of their
+    polygon: only a diagonal of the fan runs between the repeated corners."""
+    poly, fan, flipped = state.per_face["polygon"], state.per_face["fan"], state.per_face["flipped"]
+    sizes = state.extras.polygon_sizes
+    known = (poly >= 0) & (poly < sizes.size)
+    n = np.where(known, sizes[np.clip(poly, 0, max(sizes.size - 1, 0))], 3)
+    corner = topo.copy()
+    corner[flipped] = corner[flipped][:, [0, 2, 1]]  # as the fan was written
+    apex, first, second = corner[:, 0], corner[:, 1], corner[:, 2]
+    side = first == second  # p_k+1 → p_k+2 is always a side
+    side |= (fan == 0) & (apex == first)  # p0 → p1
+    side |= (fan == n - 3) & (apex == second)  # p_n-1 → p0
+    return known & (n >= 4) & ~side
+
+
 def _has_polygons(state: MeshState) -> bool:
     """Whether some input polygon (4+ sides) is still here as several fan triangles."""
     poly = state.per_face["polygon"]
@@ -169,9 +185,13 @@ def _duplicate_polygons(state: MeshState, topo: np.ndarray) -> np.ndarray:
 
 
 def remove_degenerate_faces(state: MeshState) -> tuple[MeshState, StepRecord]:
-    """Remove faces that use a vertex twice (after the weld)."""
+    """Remove faces that use a vertex twice (after the weld). A fan triangle of an input
+    polygon goes only when that is a zero-length side of the polygon: a keyhole's fan
+    revisits its apex without the polygon being degenerate, and is written back whole."""
     topo, _, _ = state.topo_faces()
     bad = degenerate_mask(topo) if state.n_faces else np.zeros(0, dtype=bool)
+    if bad.any() and _has_polygons(state):
+        bad &= ~_fan_artifacts(state, topo)
     count = int(bad.sum())
     if not count:
         return state, StepRecord("remove-degenerate-faces", "meshcheck", "no change", "none found")
