@@ -457,10 +457,3 @@ def verdict(stats: dict[str, Any], findings: Iterable[Finding], open_paths: int 
         kind = "closed oriented solid" if stats["closed"] else "open oriented surface"
         return f"{kind}, genus {genus}, {shells}" if genus is not None else f"{kind}, {shells}"
     return ", ".join(problems) + f" ({shells})"
-
-
-def check_paths(paths: Iterable[str], options: CheckOptions) -> list[FileReport]:
-    """Analyse many files in this process, in order (the CLI uses workers: meshcheck.batch)."""
-    from meshcheck.discover import discover
-
-    return [check_path(p, options) for p in discover(paths)]

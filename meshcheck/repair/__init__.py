@@ -12,30 +12,3 @@ Importing this package (and `meshcheck.repair.command`) loads neither numpy nor 
 """
 
 from __future__ import annotations
-
-#: The default steps, in the order they run (safe: no geometry is added or moved).
-DEFAULT_STEPS = (
-    "weld",
-    "remove-duplicate-faces",
-    "remove-degenerate-faces",
-    "remove-unreferenced",
-    "orient",
-    "outward",
-)
-
-#: Every step name in pipeline order, opt-in steps included.
-ALL_STEPS = (
-    "weld",
-    "weld-tolerance",
-    "remove-duplicate-faces",
-    "remove-degenerate-faces",
-    "remove-unreferenced",
-    "orient",
-    "repair-non-manifold",
-    "remove-small-components",
-    "keep-largest",
-    "close-holes",
-    "outward",
-    "manifold-cleanup",
-    "rewrite",
-)
