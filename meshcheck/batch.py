@@ -167,7 +167,7 @@ def run_batch(
                 wait_for = max(0.0, min(w.started + timeout - now for w in busy))
             ready = wait([w.conn for w in busy], timeout=wait_for)
             for worker in busy:
-                if worker.conn not in ready:
+                if worker.conn not in ready or worker.task is None:
                     continue
                 index, path = worker.task
                 try:
@@ -182,6 +182,7 @@ def run_batch(
             if timeout:
                 now = time.monotonic()
                 for worker in [w for w in workers if w.task and now - w.started > timeout]:
+                    assert worker.task is not None
                     index, path = worker.task
                     message = f"timed out after {timeout:g} s (the worker was stopped)"
                     finish(index, error_report(path, "MC010", message))

@@ -438,7 +438,8 @@ def _open_envelope(raw: bytes | None, entry_key: str, secret: bytes) -> dict | N
 
 def _read_all(fd: int, limit: int) -> bytes | None:
     """Up to `limit` bytes; None if the file holds more."""
-    chunks, size = [], 0
+    chunks: list[bytes] = []
+    size = 0
     while True:
         chunk = os.read(fd, limit + 1 - size)
         if not chunk:

@@ -258,11 +258,11 @@ def _outcome(client: Any, future: Any, path: str, failure: Callable[[str], Clust
             raise failure("lost the connection to the scheduler")
         message = "the Dask task was cancelled"
     elif status == "error":
-        error = future.exception()
-        if type(error).__name__ == "KilledWorker":
+        failed = future.exception()
+        if type(failed).__name__ == "KilledWorker":
             message = "the Dask workers running this file died (KilledWorker)"
         else:
-            message = f"the Dask task failed: {_one_line(error)}"
+            message = f"the Dask task failed: {_one_line(failed)}"
     else:
         message = f"the Dask task ended as {status!r}"
     return error_report(path, "MC014", message[:300])
@@ -311,9 +311,10 @@ def _check_on_worker(
     from meshcheck.runner import error_report
 
     for attempt in range(2):  # an idle helper may have gone since: one retry on a fresh one
-        helper = _POOL.take(memory_limit)
-        if isinstance(helper, str):
-            return error_report(path, "MC014", helper)
+        taken = _POOL.take(memory_limit)
+        if isinstance(taken, str):
+            return error_report(path, "MC014", taken)
+        helper = taken
         try:
             helper.tasks.send((path, options, cache_dir))
         except OSError:

@@ -169,7 +169,7 @@ def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
         except (KeyError, TypeError, ValueError):
             pass  # a corrupt entry is ignored, then overwritten
     report = _analyse(path, options, data)
-    if report.status == "ok" or report.error["code"] not in ("MC090",):
+    if report.error is None or report.error["code"] != "MC090":
         cache.put(cache_dir, entry, replace(report, timings=None).to_dict())
     return report
 
@@ -196,6 +196,7 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
         )
     clock.lap("read")
     welded = weld(mesh.vertices, options.weld, options.weld_tolerance)
+    assert welded.remap is not None  # freed only below, once applied
     # an STL's faces are its corners in order: the welded faces are the weld map itself
     faces = welded.remap.reshape(-1, 3) if mesh.corner_soup else welded.remap[mesh.faces]
     clock.lap("weld")

@@ -110,10 +110,12 @@ def compute(
         "volume": _volume(topo, geom, closed and consistent and orientable),
         "area": _finite(float(geom.face_area.sum())) if geom.finite else None,
         "bbox": _bbox(geom) if geom.finite and v_analysed else None,
-        "degree_min": int(degree.min()) if degree.size else None,
-        "degree_max": int(degree.max()) if degree.size else None,
-        "degree_mean": _finite(round(float(degree.mean()), 6)) if degree.size else None,
-        "degree_histogram": _histogram(degree),
+        "degree_min": int(degree.min()) if degree is not None and degree.size else None,
+        "degree_max": int(degree.max()) if degree is not None and degree.size else None,
+        "degree_mean": (
+            _finite(round(float(degree.mean()), 6)) if degree is not None and degree.size else None
+        ),
+        "degree_histogram": _histogram(degree) if degree is not None else {},
     }
 
 

@@ -160,6 +160,7 @@ def _vertices_per_component(
         used = np.zeros(n_vertices, dtype=bool)
         used[corner_vertex] = True
         return np.array([int(used.sum())] * n_comp, dtype=np.int64)
+    assert corner_comp is not None  # None only with a single component, handled above
     first_comp = np.full(n_vertices, -1, dtype=np.int64)
     first_comp[corner_vertex[::-1]] = corner_comp[::-1]
     counts = np.bincount(first_comp[first_comp >= 0], minlength=n_comp)

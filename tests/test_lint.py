@@ -1,4 +1,4 @@
-"""ruff check and ruff format --check are clean over the project's Python."""
+"""ruff check, ruff format --check and mypy are clean over the project's Python."""
 
 from __future__ import annotations
 
@@ -25,4 +25,15 @@ def _ruff() -> list[str]:
 def test_ruff(command) -> None:
     paths = [p for p in PATHS if (ROOT / p).exists()]
     result = subprocess.run([*_ruff(), *command, *paths], cwd=ROOT, capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_mypy() -> None:
+    pytest.importorskip("mypy")
+    result = subprocess.run(
+        [sys.executable, "-m", "mypy", "--no-error-summary"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 0, result.stdout + result.stderr

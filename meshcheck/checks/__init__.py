@@ -75,7 +75,7 @@ def nearest(code_or_name: str, n: int = 3) -> list[str]:
     keys = [c.code for c in ALL] + [c.name for c in ALL]
     close = difflib.get_close_matches(code_or_name.upper(), keys, n=n, cutoff=0.5)
     close += difflib.get_close_matches(code_or_name.lower(), keys, n=n, cutoff=0.5)
-    codes = [lookup(k).code for k in close if lookup(k)]
+    codes = [check.code for check in (lookup(k) for k in close) if check is not None]
     prefix = [c.code for c in ALL if c.code.startswith(code_or_name.upper()[:4])]
     seen: list[str] = []
     for code in prefix + codes:

@@ -102,13 +102,16 @@ def _weld_effects(ctx: Context, distance: float) -> tuple[int, int, int, int, in
     from meshcheck.weld import weld
 
     welded = weld(ctx.mesh.vertices, "tolerance", distance)
+    assert welded.remap is not None  # a fresh weld carries its map
     soup = ctx.mesh.corner_soup  # an STL's faces are its corners in order
     faces = welded.remap.reshape(-1, 3) if soup else welded.remap[ctx.mesh.faces]
     if ctx.polygon_shape is not None:  # a polygon mesh: its sides, as `check` counts them
         from meshcheck.polygons import build
 
+        source = ctx.mesh.face_source
+        assert source is not None  # a polygon mesh came from polygon records
         points = ctx.mesh.vertices[_first_of(welded.remap, welded.n_welded)]
-        shape = build(faces, ctx.mesh.face_source, welded.n_welded, points)
+        shape = build(faces, source, welded.n_welded, points)
         rebuilt = topology.build(shape.tri, welded.n_welded + shape.n_virtual)
         return _measures(rebuilt, int(shape.degenerate_polygons.size))
     degenerate = topology.degenerate_mask(faces)

@@ -46,7 +46,9 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     if folded.size:
         import numpy as np
 
-        records = np.unique(ctx.mesh.face_source[ctx.lead_fans[folded]])
+        source = ctx.mesh.face_source
+        assert source is not None  # a polygon mesh came from polygon records
+        records = np.unique(source[ctx.lead_fans[folded]])
         n = int(folded.size)
         one = n == 1
         yield Diagnostic(

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -437,7 +437,7 @@ def _peek_counts(body: memoryview, offset: int, element: _Element, order: str) -
 
 
 def _uniform_dtype(props: tuple[_Property, ...], counts: dict, order: str) -> np.dtype | None:
-    fields = []
+    fields: list[tuple[Any, ...]] = []
     if any(n > 2**31 - 1 for n in counts.values()):
         return None  # beyond a numpy sub-array shape: walk instead
     for i, p in enumerate(props):
@@ -465,7 +465,7 @@ def _walk_lists(
         (np.dtype(order + (p.count_type or p.type)), np.dtype(p.type).itemsize, p.count_type)
         for p in props
     ]
-    byteorder = "little" if order == "<" else "big"
+    byteorder: Literal["little", "big"] = "little" if order == "<" else "big"
     starts = np.empty(element.count, dtype=np.int64)  # count <= bytes left, checked above
     counts = np.zeros(element.count, dtype=np.int64)
     scalar_at = np.empty((element.count, len(scalar_ids)), dtype=np.int64)

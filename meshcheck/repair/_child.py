@@ -62,12 +62,13 @@ def _write(result_path: str, outcome: dict) -> None:
     limit), write the small answer that says so — the parent must always learn what happened
     from a result, never from how the process ended (that made the code depend on timing)."""
     temp = result_path + ".part"
+    written = True
     try:
         with open(temp, "wb") as handle:
             pickle.dump(outcome, handle, protocol=pickle.HIGHEST_PROTOCOL)
     except MemoryError:
-        outcome = None
-    if outcome is None:
+        written = False
+    if not written:
         with open(temp, "wb") as handle:
             pickle.dump({"memory_error": True}, handle, protocol=pickle.HIGHEST_PROTOCOL)
     os.replace(temp, result_path)

@@ -142,7 +142,7 @@ def _obj(state: MeshState, mesh: Mesh, data: bytes) -> MeshState:
         corners["normal"] = fan_triangulate(size_array, vn)[0]
         kept.append(f"normals on {int((corners['normal'] >= 0).sum())} corners")
     per_face = dict(state.per_face)
-    group_list = sorted(groups, key=groups.get)
+    group_list = sorted(groups, key=lambda key: groups[key])
     if any(any(k) for k in group_list):
         poly_group = np.asarray(group_of_poly, dtype=np.int64)
         per_face["group"] = poly_group[state.per_face["polygon"]]

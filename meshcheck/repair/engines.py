@@ -322,6 +322,7 @@ def verify_job(payload: dict[str, Any]) -> dict[str, Any]:
     path = _private_copy(payload["name"], payload["data"])
     mesh = load(path, len(payload["data"]) + 1)
     welded = weld(mesh.vertices, "exact")
+    assert welded.remap is not None  # a fresh weld carries its map
     positions = np.zeros((welded.n_welded, 3))
     positions[welded.remap] = mesh.vertices
     faces = welded.remap[mesh.faces]

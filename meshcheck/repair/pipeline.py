@@ -188,7 +188,7 @@ def repair(state: Any, options: FixOptions, steps: list[StepRecord]) -> tuple[An
             "non-orientable (one-sided, like a Möbius strip or a Klein bottle): no winding "
             "makes it consistent, so it cannot be oriented"
         )
-    ops = []
+    ops: list[tuple[str, dict[str, Any]]] = []
     if options.repair_non_manifold:
         ops.append(("repair-non-manifold", {"method": options.repair_non_manifold}))
     if options.remove_small_components:
@@ -236,7 +236,7 @@ def _pymeshlab(state: Any, ops: list, options: FixOptions, steps: list[StepRecor
     if split:
         state = s.offset_copies(state, copies)
     for (name, params), record in zip(ops, result["records"], strict=True):
-        steps.append(_pymeshlab_record(name, params, record, split, int(copies.sum())))
+        steps.append(_pymeshlab_record(name, params, record, bool(split), int(copies.sum())))
     return state
 
 

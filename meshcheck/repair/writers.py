@@ -245,12 +245,13 @@ def _ply(state: MeshState, sizes, flat, carry: bool) -> tuple[bytes, list[str]]:
     kind = ("float", "<f4") if exact else ("double", "<f8")
     fields = [(axis, kind[1]) for axis in "xyz"]
     data = state.vertex_data if carry else None
-    names = list(data.dtype.names) if data is not None else []
+    names = list(data.dtype.names or ()) if data is not None else []
     fields += [(name, data.dtype[name].str) for name in names] if data is not None else []
     records = np.empty(state.n_vertices, dtype=np.dtype(fields))
     for k, axis in enumerate("xyz"):
         records[axis] = vertices[:, k]
     for name in names:
+        assert data is not None
         records[name] = data[name]
     ply_type = {"f4": "float", "f8": "double", "u1": "uchar", "i1": "char"}
     ply_type |= {"u2": "ushort", "i2": "short", "u4": "uint", "i4": "int"}
@@ -263,7 +264,7 @@ def _ply(state: MeshState, sizes, flat, carry: bool) -> tuple[bytes, list[str]]:
         f"element vertex {state.n_vertices}",
     ]
     header += [f"property {kind[0]} {axis}" for axis in "xyz"]
-    header += [f"property {ply_type[data.dtype[n].str[1:]]} {n}" for n in names]
+    header += [f"property {ply_type[data.dtype[n].str[1:]]} {n}" for n in names if data is not None]
     header += [f"element face {sizes.size}", f"property list {count_type} int vertex_indices"]
     header.append("end_header")
     count_size = np.dtype(count_code).itemsize

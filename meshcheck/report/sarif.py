@@ -77,8 +77,11 @@ def artifact_location(path: str, cwd: str | None = None) -> dict[str, str]:
         relative = os.path.relpath(absolute, cwd)
     except ValueError:  # another drive on Windows
         relative = None
-    inside = relative is not None and relative != os.pardir
-    if inside and not relative.startswith(os.pardir + os.sep):
+    if (
+        relative is not None
+        and relative != os.pardir
+        and not relative.startswith(os.pardir + os.sep)
+    ):
         uri = quote(os.fsencode(PurePath(relative).as_posix()), safe="/")
         return {"uri": uri, "uriBaseId": SRCROOT}
     return {"uri": PurePath(absolute).as_uri()}
@@ -132,9 +135,11 @@ def document(
     before: dict[tuple[str, ...], int] = {}  # results of this code on this file so far
     for result in results:
         location = result["locations"][0]["physicalLocation"]["artifactLocation"]
-        key = (result["ruleId"], location.get("uriBaseId", ""), location["uri"])
-        before[key] = before.get(key, -1) + 1
-        result["partialFingerprints"] = {FINGERPRINT_KEY: _fingerprint((*key, str(before[key])))}
+        rule_key = (result["ruleId"], location.get("uriBaseId", ""), location["uri"])
+        before[rule_key] = before.get(rule_key, -1) + 1
+        result["partialFingerprints"] = {
+            FINGERPRINT_KEY: _fingerprint((*rule_key, str(before[rule_key])))
+        }
     internal = any(r.error and r.error["code"] == "MC090" for r in reports)
     run = {
         "tool": {
