@@ -245,7 +245,8 @@ def fast_table(
             # numpy 1.x reads "2.5" or an integer beyond 64 bits into an int column through a
             # float, saying so only in this warning: treat it as "not such a table"
             warnings.simplefilter("error", DeprecationWarning)
-            table: np.ndarray = np.loadtxt(
+            # numpy 1.26's stubs have no overload for these arguments (2.x's do)
+            table: np.ndarray = np.loadtxt(  # type: ignore[call-overload]
                 io.BytesIO(text), dtype=dtype, comments=None, ndmin=2, usecols=usecols
             )
     except (ValueError, OverflowError, IndexError, TypeError, DeprecationWarning):
