@@ -45,6 +45,10 @@ class PolygonTopology:
     degenerate_polygons: np.ndarray  # polygons with a zero-length side or < 3 distinct vertices
     duplicate_polygons: np.ndarray  # polygons whose vertex set repeats an earlier polygon's
     side_keys: np.ndarray  # sorted unique lo * n_real + hi keys of the polygons' sides
+    starts: np.ndarray  # (P,) where each polygon's cycle starts in `cycles`
+    first_fan: np.ndarray  # (P,) the polygon's first fan triangle (index into mesh.faces)
+    revisits: np.ndarray  # (P,) bool: the polygon visits a vertex twice (a keyhole)
+    next_corner: np.ndarray  # (Σ sizes,) position of the next corner of the same polygon
 
     def side_mask(self, edges: np.ndarray) -> np.ndarray:
         """Which topology edges (lo, hi) are sides of the polygons (not diagonals or spokes)."""
@@ -53,10 +57,22 @@ class PolygonTopology:
         at = np.minimum(np.searchsorted(self.side_keys, keys), max(self.side_keys.size - 1, 0))
         return real & (self.side_keys[at] == keys) if self.side_keys.size else real & False
 
-    def degree(self, edges: np.ndarray) -> np.ndarray:
-        """Degree of each real vertex in the polygon mesh: its distinct sides."""
-        sides = edges[self.side_mask(edges)]
+    def degree(self, sides: np.ndarray) -> np.ndarray:
+        """Degree of each real vertex in the polygon mesh: its distinct sides (`sides`, the
+        topology's edges that `side_mask` keeps)."""
         return np.bincount(sides.reshape(-1), minlength=self.n_real)[: self.n_real]
+
+    @property
+    def polygon_of_fan(self) -> np.ndarray:
+        """(T,) the polygon of each fan triangle (n − 2 per polygon, in order)."""
+        return np.repeat(np.arange(self.n_polygons), self.sizes - 2)
+
+    @property
+    def previous_corner(self) -> np.ndarray:
+        """(Σ sizes,) position of the previous corner of the same polygon."""
+        prv = np.empty_like(self.next_corner)
+        prv[self.next_corner] = np.arange(self.next_corner.size)
+        return prv
 
     @property
     def n_virtual(self) -> int:
@@ -94,9 +110,8 @@ def build(
     degenerate[poly_of_corner[zero_side]] = True
     degenerate |= distinct < 3
 
-    nxt_all = _next_corner(starts, sizes)
-    lo = np.minimum(cycles, cycles[nxt_all])
-    hi = np.maximum(cycles, cycles[nxt_all])
+    lo = np.minimum(cycles, cycles[nxt])
+    hi = np.maximum(cycles, cycles[nxt])
     side_keys = _sorted_unique(lo * n_real + hi)
     # fan diagonals (p0, pk), k = 2 .. n-2, of the simple polygons of 4+ sides
     simple = (sizes >= 4) & ~repeats
@@ -178,8 +193,12 @@ def build(
         sizes=sizes,
         cycles=cycles,
         degenerate_polygons=np.flatnonzero(degenerate),
-        duplicate_polygons=_repeated(cycles, sizes, starts),
+        duplicate_polygons=repeated_vertex_sets(cycles, sizes, starts),
         side_keys=side_keys,
+        starts=starts,
+        first_fan=first_fan,
+        revisits=repeats,
+        next_corner=nxt,
     )
 
 
@@ -235,7 +254,7 @@ def _centres(points: np.ndarray, cycles: np.ndarray, starts: np.ndarray, sizes: 
         return sums / sizes[:, None]
 
 
-def _repeated(cycles: np.ndarray, sizes: np.ndarray, starts: np.ndarray) -> np.ndarray:
+def repeated_vertex_sets(cycles: np.ndarray, sizes: np.ndarray, starts: np.ndarray) -> np.ndarray:
     """Polygons whose vertex set (with multiplicity) repeats an earlier polygon's, in file
     order — one array operation per distinct polygon size."""
     out = []
@@ -258,27 +277,37 @@ def corner_angle_sums(shape: PolygonTopology, points: np.ndarray) -> np.ndarray:
     summing to (n − 2)π, which holds for every polygon whose outline does not fold over itself
     in its plane — planar or not, convex or not (a keyhole included). Fan triangles of a
     concave polygon fold, and those of a keyhole repeat vertices, so their angles do not."""
-    sizes, cycles = shape.sizes, shape.cycles
-    starts = np.concatenate(([0], np.cumsum(sizes)[:-1])) if sizes.size else sizes
-    nxt = _next_corner(starts, sizes)
-    prv = np.empty_like(nxt)
-    prv[nxt] = np.arange(nxt.size)
-    here, before, after = points[cycles], points[cycles[prv]], points[cycles[nxt]]
+    sizes, cycles, starts = shape.sizes, shape.cycles, shape.starts
+    corners = np.arange(cycles.size)
     polygon = np.repeat(np.arange(sizes.size), sizes)
+    here, after = points[cycles], points[cycles[shape.next_corner]]
     with np.errstate(all="ignore"):
         normal = np.add.reduceat(np.cross(here, after), starts, axis=0) if sizes.size else here
         unit = normal / np.linalg.norm(normal, axis=1, keepdims=True)
-        e1, e2 = before - here, after - here
-        u = unit[polygon]  # the sides projected into the polygon's plane
-        e1 = e1 - np.einsum("ij,ij->i", e1, u)[:, None] * u
-        e2 = e2 - np.einsum("ij,ij->i", e2, u)[:, None] * u
-        sine = np.einsum("ij,ij->i", np.cross(e2, e1), u)
-        angle = np.arctan2(sine, np.einsum("ij,ij->i", e1, e2))
-        angle = np.where(angle < 0, angle + 2 * np.pi, angle)
+    angle = _interior_angles(shape, points, corners, unit[polygon])
     measured = np.ones(sizes.size, dtype=bool)
     measured[shape.degenerate_polygons] = False
     keep = measured[polygon]
     return np.bincount(cycles[keep], weights=angle[keep], minlength=shape.n_real)[: shape.n_real]
+
+
+def _interior_angles(
+    shape: PolygonTopology, points: np.ndarray, corners: np.ndarray, unit: np.ndarray
+) -> np.ndarray:
+    """Interior angle in (0, 2π) at each of `corners` (cycle positions), measured in the
+    plane whose unit normal `unit` (one row per corner) its polygon has: both sides projected
+    into that plane, reflex corners above π. NaN where the polygon has no normal."""
+    cycles = shape.cycles
+    here = points[cycles[corners]]
+    before = points[cycles[shape.previous_corner[corners]]]
+    after = points[cycles[shape.next_corner[corners]]]
+    with np.errstate(all="ignore"):
+        e1, e2 = before - here, after - here
+        e1 = e1 - np.einsum("ij,ij->i", e1, unit)[:, None] * unit
+        e2 = e2 - np.einsum("ij,ij->i", e2, unit)[:, None] * unit
+        sine = np.einsum("ij,ij->i", np.cross(e2, e1), unit)
+        angle = np.arctan2(sine, np.einsum("ij,ij->i", e1, e2))
+        return np.where(angle < 0, angle + 2 * np.pi, angle)
 
 
 def folded_polygons(
@@ -306,33 +335,18 @@ def folded_polygons(
     if not ids.size:
         return ids
     sizes = shape.sizes
-    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
-    corners = _corners_of(ids, starts, sizes)
-    nxt = _next_corner(starts, sizes)
-    prv = np.empty_like(nxt)
-    prv[nxt] = np.arange(nxt.size)
-    cyc = shape.cycles
-    here, before, after = points[cyc[corners]], points[cyc[prv[corners]]], points[cyc[nxt[corners]]]
+    corners = _corners_of(ids, shape.starts, sizes)
     owner = np.repeat(np.arange(ids.size), sizes[ids])
     with np.errstate(all="ignore"):
         normal = area[ids] / np.linalg.norm(area[ids], axis=1, keepdims=True)
-        u = normal[owner]
-        e1, e2 = before - here, after - here
-        e1 = e1 - np.einsum("ij,ij->i", e1, u)[:, None] * u
-        e2 = e2 - np.einsum("ij,ij->i", e2, u)[:, None] * u
-        angle = np.arctan2(
-            np.einsum("ij,ij->i", np.cross(e2, e1), u), np.einsum("ij,ij->i", e1, e2)
-        )
-        angle = np.where(angle < 0, angle + 2 * np.pi, angle)
-        total = np.bincount(owner, weights=angle, minlength=ids.size)
+    angle = _interior_angles(shape, points, corners, normal[owner])
+    total = np.bincount(owner, weights=angle, minlength=ids.size)
     expected = (sizes[ids] - 2) * np.pi
     bad = ~(np.abs(total - expected) <= 1e-6 * sizes[ids])  # NaN (no area) counts as folded
     return ids[bad]
 
 
-def inner_triangulation(
-    shape: PolygonTopology, fan: np.ndarray, fan_polygon: np.ndarray, points: np.ndarray
-) -> np.ndarray:
+def inner_triangulation(shape: PolygonTopology, fan: np.ndarray, points: np.ndarray) -> np.ndarray:
     """The fan triangles with each polygon's replaced, row for row, by a triangulation whose
     diagonals stay inside it — for geometry (area, zero-area and needle faces, normals).
 
@@ -344,31 +358,37 @@ def inner_triangulation(
     sizes, cycles = shape.sizes, shape.cycles
     if not sizes.size or not (sizes >= 4).any():
         return out
-    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
-    first_row = np.flatnonzero(np.concatenate(([True], fan_polygon[1:] != fan_polygon[:-1])))
+    starts, first_row = shape.starts, shape.first_fan
     simple = sizes >= 4
     simple[shape.degenerate_polygons] = False
-    _, distinct = _repeats(cycles, sizes, starts)
-    keyhole = simple & (distinct < sizes)  # weakly simple: ear-clipped below
-    simple &= distinct == sizes
-    reflex = _reflex_corners(shape, points, starts)
+    keyhole = simple & shape.revisits  # weakly simple: ear-clipped below
+    simple &= ~shape.revisits
     quads = np.flatnonzero(simple & (sizes == 4))
     if quads.size:
         c = cycles[starts[quads][:, None] + np.arange(4)]
         p = points[c]
-        d02 = np.linalg.norm(p[:, 0] - p[:, 2], axis=1)
-        d13 = np.linalg.norm(p[:, 1] - p[:, 3], axis=1)
-        r = reflex[starts[quads][:, None] + np.arange(4)]
-        use13 = (r[:, 1] | r[:, 3]) | (~(r[:, 0] | r[:, 2]) & (d13 < d02))
+        with np.errstate(all="ignore"):
+            on02 = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # triangle (0, 1, 2)
+            normal = on02 + np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 0])  # vector area
+            on13 = np.cross(p[:, 2] - p[:, 1], p[:, 3] - p[:, 1])  # triangle (1, 2, 3)
+
+            def against(cross: np.ndarray) -> np.ndarray:
+                return np.einsum("ij,ij->i", cross, normal) <= 0
+
+            # a diagonal runs outside when a triangle it makes faces against the quad: the
+            # quad has a reflex corner, and the other diagonal (from that corner) is inside
+            outside02 = against(on02) | against(normal - on02)
+            outside13 = against(on13) | against(normal - on13)
+            d02 = np.linalg.norm(p[:, 0] - p[:, 2], axis=1)
+            d13 = np.linalg.norm(p[:, 1] - p[:, 3], axis=1)
+        use13 = outside02 | (~outside13 & (d13 < d02))
         rows = first_row[quads[use13]]
         q = c[use13]
         out[rows] = np.stack([q[:, 1], q[:, 2], q[:, 3]], axis=1)
         out[rows + 1] = np.stack([q[:, 1], q[:, 3], q[:, 0]], axis=1)
-    concave = simple & (sizes >= 5)
-    concave &= (
-        np.bincount(np.repeat(np.arange(sizes.size), sizes), weights=reflex, minlength=sizes.size)
-        > 0
-    )
+    larger = np.flatnonzero(simple & (sizes >= 5))
+    concave = np.zeros(sizes.size, dtype=bool)
+    concave[larger[_has_reflex_corner(shape, points, larger)]] = True
     concave |= keyhole
     for poly in np.flatnonzero(concave & (sizes <= 10_000)):  # rare: one loop per such polygon
         ring = cycles[starts[poly] : starts[poly] + sizes[poly]]
@@ -378,18 +398,22 @@ def inner_triangulation(
     return out
 
 
-def _reflex_corners(shape: PolygonTopology, points: np.ndarray, starts: np.ndarray) -> np.ndarray:
-    """Per corner of every cycle: whether its interior angle, in the polygon's plane, exceeds π."""
-    sizes, cycles = shape.sizes, shape.cycles
-    nxt = _next_corner(starts, sizes)
-    prv = np.empty_like(nxt)
-    prv[nxt] = np.arange(nxt.size)
-    here, after = points[cycles], points[cycles[nxt]]
-    owner = np.repeat(np.arange(sizes.size), sizes)
+def _has_reflex_corner(shape: PolygonTopology, points: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """For the polygons `ids`: whether a corner's interior angle, in the polygon's plane
+    (Newell's normal), exceeds π."""
+    if not ids.size:
+        return np.zeros(0, dtype=bool)
+    corners = _corners_of(ids, shape.starts, shape.sizes)
+    cycles = shape.cycles
+    here, after = points[cycles[corners]], points[cycles[shape.next_corner[corners]]]
+    before = points[cycles[shape.previous_corner[corners]]]
+    owner = np.repeat(np.arange(ids.size), shape.sizes[ids])
+    firsts = np.concatenate(([0], np.cumsum(shape.sizes[ids])[:-1]))
     with np.errstate(all="ignore"):
-        normal = np.add.reduceat(np.cross(here, after), starts, axis=0)
-        turn = np.cross(here - points[cycles[prv]], after - here)  # left turns are convex
-        return np.einsum("ij,ij->i", turn, normal[owner]) < 0
+        normal = np.add.reduceat(np.cross(here, after), firsts, axis=0)
+        turn = np.cross(here - before, after - here)  # left turns are convex
+        reflex = np.einsum("ij,ij->i", turn, normal[owner]) < 0
+    return np.bincount(owner, weights=reflex, minlength=ids.size) > 0
 
 
 def _ear_clip(ring: np.ndarray, points: np.ndarray) -> np.ndarray | None:

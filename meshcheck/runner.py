@@ -182,7 +182,7 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     from meshcheck import geometry, kernels, stats, topology
     from meshcheck.checks.base import Context
     from meshcheck.io import load, load_bytes
-    from meshcheck.weld import weld
+    from meshcheck.weld import first_vertex_of, weld
 
     clock = _Clock(options.timings)
     kernels.preload(len(data) if data is not None else _file_size(path))
@@ -208,7 +208,7 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     seen = np.zeros(welded.n_welded, dtype=bool)
     seen[faces.reshape(-1)] = True
     used_any = int(seen.sum())  # welded vertices used by any face, degenerate ones included
-    file_vertex = _first_file_vertex(welded.remap, welded.n_welded)
+    file_vertex = first_vertex_of(welded.remap, welded.n_welded)
     del faces, seen  # big meshes: 24 bytes per triangle that nothing reads again
     welded = replace(welded, remap=None)  # applied; 8 bytes per file vertex freed
     if tri.shape[0] >= locality_min_faces():
@@ -221,12 +221,7 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     used = np.zeros(welded.n_welded, dtype=bool)
     used[tri.reshape(-1)] = True
     geom = geometry.measure(mesh.vertices[file_vertex], tri, used)
-    with np.errstate(all="ignore"):
-        lengths = geom.edge_length
-        longest = np.maximum(np.maximum(lengths[:, 0], lengths[:, 1]), lengths[:, 2])
-        zero_area = 2 * geom.face_area <= options.zero_area_ratio * longest**2
-    if not geom.finite:
-        zero_area[:] = False
+    zero_area = _zero_area(geom, options)
     clock.lap("geometry")
     file_stats = stats.compute(
         mesh, welded, topo, geom, int(degenerate.sum()), int(duplicate.size), zero_area, used_any
@@ -258,13 +253,14 @@ def _analyse_polygons(
     from meshcheck import geometry, stats, topology
     from meshcheck.checks.base import Context
     from meshcheck.polygons import build, inner_triangulation
+    from meshcheck.weld import first_vertex_of
 
     n_real = welded.n_welded
-    file_vertex = _first_file_vertex(welded.remap, n_real)
+    file_vertex = first_vertex_of(welded.remap, n_real)
     points_real = mesh.vertices[file_vertex]
     shape = build(faces, mesh.face_source, n_real, points_real)
     # geometry on a triangulation whose diagonals stay inside each polygon, row for row
-    inner = inner_triangulation(shape, faces, mesh.face_source, points_real)
+    inner = inner_triangulation(shape, faces, points_real)
     degenerate = topology.degenerate_mask(inner)  # geometry leaves these out
     geo_faces = np.flatnonzero(~degenerate)
     geo_tri = inner[geo_faces]
@@ -276,19 +272,10 @@ def _analyse_polygons(
     used = np.zeros(n_real, dtype=bool)
     used[geo_tri.reshape(-1)] = True
     geom = geometry.measure(points_real, geo_tri, used)
-    with np.errstate(all="ignore"):
-        lengths = geom.edge_length
-        longest = np.maximum(np.maximum(lengths[:, 0], lengths[:, 1]), lengths[:, 2])
-        zero_area = 2 * geom.face_area <= options.zero_area_ratio * longest**2
-    if not geom.finite:
-        zero_area[:] = False
+    zero_area = _zero_area(geom, options)
     clock.lap("geometry")
     duplicate = shape.first_tri[shape.duplicate_polygons]
     duplicate = duplicate[duplicate >= 0]
-    fan_lead = np.flatnonzero(
-        np.concatenate(([True], mesh.face_source[1:] != mesh.face_source[:-1]))
-    )
-    degenerate_fans = fan_lead[shape.degenerate_polygons]
     sides = shape.side_mask(topo.edges)
     file_stats = stats.compute(
         mesh,
@@ -301,11 +288,11 @@ def _analyse_polygons(
         used_any,
         n_real=n_real,
         polygons=shape.n_polygons,
-        degree=np.bincount(topo.edges[sides].reshape(-1), minlength=n_real)[:n_real],
+        degree=shape.degree(topo.edges[sides]),
         sides=sides,
     )
-    polygon_of_fan = np.repeat(np.arange(fan_lead.size), np.diff(np.append(fan_lead, len(faces))))
-    tri_of_geo = shape.first_tri[polygon_of_fan[geo_faces]]
+    polygon_of_geo = shape.polygon_of_fan[geo_faces]
+    tri_of_geo = shape.first_tri[polygon_of_geo]
     geo_component = np.where(tri_of_geo >= 0, topo.face_component[np.maximum(tri_of_geo, 0)], -1)
     ctx = Context(
         path=path,
@@ -316,7 +303,7 @@ def _analyse_polygons(
         options=options,
         stats=file_stats,
         analysed_faces=shape.fan_of_tri,
-        degenerate_faces=degenerate_fans,
+        degenerate_faces=shape.first_fan[shape.degenerate_polygons],
         duplicate_faces=duplicate,
         zero_area=zero_area,
         file_vertex=file_vertex,
@@ -325,8 +312,7 @@ def _analyse_polygons(
         points=np.concatenate([points_real, shape.virtual_points]),
         n_real=n_real,
         polygon_shape=shape,
-        polygon_of_geometry=polygon_of_fan[geo_faces],
-        lead_fans=fan_lead,
+        polygon_of_geometry=polygon_of_geo,
         cache={"sides": sides},
     )
     return _checked(ctx, clock)
@@ -394,12 +380,18 @@ def _file_size(path: str) -> int:
         return 0  # the reader reports why the file cannot be read
 
 
-def _first_file_vertex(remap: Any, n_welded: int) -> Any:
+def _zero_area(geom: Any, options: CheckOptions) -> Any:
+    """Per measured face: doubled area at most `zero_area_ratio` × its longest edge squared
+    (none when the geometry is not finite)."""
     import numpy as np
 
-    first = np.empty(n_welded, dtype=np.int64)
-    first[remap[::-1]] = np.arange(remap.size - 1, -1, -1, dtype=np.int64)
-    return first
+    with np.errstate(all="ignore"):
+        lengths = geom.edge_length
+        longest = np.maximum(np.maximum(lengths[:, 0], lengths[:, 1]), lengths[:, 2])
+        zero_area = 2 * geom.face_area <= options.zero_area_ratio * longest**2
+    if not geom.finite:
+        zero_area[:] = False
+    return zero_area
 
 
 def _source_dict(mesh: Any) -> dict[str, Any]:

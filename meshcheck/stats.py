@@ -86,7 +86,7 @@ def compute(
         # sides only: no unique fan diagonal, no virtual spoke
         n_edges = int(sides.sum()) if sides is not None else int((topo.edges[:, 1] < n_real).sum())
         degree = degree[analysed_used[:n_real]] if degree is not None else degree
-    pinch = int(((topo.vertex_fans > 1) & ~topo.vertex_on_nonmanifold_edge).sum())
+    pinch = int(topo.pinch_vertices.sum())
     return {
         "vertices": int(vertices_used),
         "unreferenced_vertices": int((~file_used).sum()),

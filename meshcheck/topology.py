@@ -58,6 +58,11 @@ class Topology:
         return int(self.edges.shape[0])
 
     @property
+    def pinch_vertices(self) -> np.ndarray:
+        """(V,) bool: vertices whose faces form more than one fan, not on a non-manifold edge."""
+        return (self.vertex_fans > 1) & ~self.vertex_on_nonmanifold_edge
+
+    @property
     def comp_chi(self) -> np.ndarray:
         return self.comp_vertices - self.comp_edges + self.comp_faces
 

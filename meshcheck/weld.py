@@ -177,3 +177,10 @@ def _renumber_by_first_use(group: np.ndarray) -> np.ndarray:
     rank = np.empty(n, dtype=np.int64)
     rank[np.argsort(first, kind="stable")] = np.arange(n, dtype=np.int64)
     return rank[group]
+
+
+def first_vertex_of(remap: np.ndarray, n_welded: int) -> np.ndarray:
+    """The first file vertex of each welded vertex (the one whose position stands for it)."""
+    first = np.empty(n_welded, dtype=np.int64)
+    first[remap[::-1]] = np.arange(remap.size - 1, -1, -1, dtype=np.int64)
+    return first

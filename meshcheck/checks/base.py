@@ -94,7 +94,6 @@ class Context:
     n_real: int | None = None  # welded vertices (the rest are virtual)
     polygon_shape: Any = None  # meshcheck.polygons.PolygonTopology of a polygon mesh
     polygon_of_geometry: Any = None  # (F_g,) polygon of each measured fan triangle
-    lead_fans: Any = None  # (P,) first fan triangle (index in mesh.faces) of each polygon
 
     @property
     def real_vertices(self) -> int:
@@ -110,13 +109,6 @@ class Context:
         if "sides" not in self.cache:
             self.cache["sides"] = self.polygon_shape.side_mask(self.topo.edges)
         return self.cache["sides"]
-
-    def polygon_degree(self) -> Any:
-        """Real vertices' degrees in the polygon mesh (their distinct sides)."""
-        import numpy as np
-
-        sides = self.topo.edges[self.polygon_sides()]
-        return np.bincount(sides.reshape(-1), minlength=self.real_vertices)[: self.real_vertices]
 
     def measured_component(self) -> Any:
         """The component of each measured (geometry) face."""

@@ -85,7 +85,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
 
 def _measures(topo, degenerate: int) -> tuple[int, int, int, int, int]:
     """(boundary edges, boundary loops, non-manifold edges, pinch vertices, degenerate faces)."""
-    pinch = int(((topo.vertex_fans > 1) & ~topo.vertex_on_nonmanifold_edge).sum())
+    pinch = int(topo.pinch_vertices.sum())
     return (
         int((topo.edge_count == 1).sum()),
         int(topo.loop_sizes.size),
@@ -99,7 +99,7 @@ def _weld_effects(ctx: Context, distance: float) -> tuple[int, int, int, int, in
     """The measures after exactly the weld `--weld-tolerance distance` runs: every vertex of
     the file, chained within `distance` (a k-d tree), then the topology rebuilt."""
     from meshcheck import topology
-    from meshcheck.weld import weld
+    from meshcheck.weld import first_vertex_of, weld
 
     welded = weld(ctx.mesh.vertices, "tolerance", distance)
     assert welded.remap is not None  # a fresh weld carries its map
@@ -110,22 +110,13 @@ def _weld_effects(ctx: Context, distance: float) -> tuple[int, int, int, int, in
 
         source = ctx.mesh.face_source
         assert source is not None  # a polygon mesh came from polygon records
-        points = ctx.mesh.vertices[_first_of(welded.remap, welded.n_welded)]
+        points = ctx.mesh.vertices[first_vertex_of(welded.remap, welded.n_welded)]
         shape = build(faces, source, welded.n_welded, points)
         rebuilt = topology.build(shape.tri, welded.n_welded + shape.n_virtual)
         return _measures(rebuilt, int(shape.degenerate_polygons.size))
     degenerate = topology.degenerate_mask(faces)
     rebuilt = topology.build(faces[~degenerate], welded.n_welded)
     return _measures(rebuilt, int(degenerate.sum()))
-
-
-def _first_of(remap, count: int):
-    """The first file vertex of each welded vertex."""
-    import numpy as np
-
-    first = np.full(count, remap.size, dtype=np.int64)
-    np.minimum.at(first, remap, np.arange(remap.size))
-    return first
 
 
 def _round_up(value: float) -> float:

@@ -48,7 +48,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
 
         source = ctx.mesh.face_source
         assert source is not None  # a polygon mesh came from polygon records
-        records = np.unique(source[ctx.lead_fans[folded]])
+        records = np.unique(source[shape.first_fan[folded]])
         n = int(folded.size)
         one = n == 1
         yield Diagnostic(

@@ -35,7 +35,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     import numpy as np
 
     topo = ctx.topo
-    pinch = np.flatnonzero((topo.vertex_fans > 1) & ~topo.vertex_on_nonmanifold_edge)
+    pinch = np.flatnonzero(topo.pinch_vertices)
     if pinch.size:
         most = int(topo.vertex_fans[pinch].max())
         yield Diagnostic(

@@ -37,7 +37,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
 
     degree = ctx.topo.vertex_degree
     if ctx.polygon_shape is not None:  # a polygon mesh: only its sides are edges of the file
-        degree = ctx.polygon_degree()
+        degree = ctx.polygon_shape.degree(ctx.topo.edges[ctx.polygon_sides()])
     limit = ctx.options.high_degree
     high = np.flatnonzero(degree > limit)
     if high.size:

@@ -162,7 +162,7 @@ def _has_polygons(state: MeshState) -> bool:
 def _duplicate_polygons(state: MeshState, topo: np.ndarray) -> np.ndarray:
     """Faces of units (an input polygon's triangles, or a lone triangle) whose vertex set
     repeats an earlier unit's."""
-    from meshcheck.polygons import _repeated
+    from meshcheck.polygons import repeated_vertex_sets
 
     poly = state.per_face["polygon"]
     count = np.bincount(poly[poly >= 0]) if (poly >= 0).any() else np.zeros(0, dtype=np.int64)
@@ -178,7 +178,7 @@ def _duplicate_polygons(state: MeshState, topo: np.ndarray) -> np.ndarray:
     sizes = np.bincount(pairs[:, 0], minlength=first.size)
     present = sizes > 0
     starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
-    repeated = _repeated(pairs[:, 1], sizes[present], starts[present])
+    repeated = repeated_vertex_sets(pairs[:, 1], sizes[present], starts[present])
     bad = np.zeros(first.size, dtype=bool)
     bad[np.flatnonzero(present)[repeated]] = True
     return bad[unit]
