@@ -51,7 +51,7 @@ def replay(fmt: str, data: bytes) -> str:
     from importlib import import_module
 
     sys.path.insert(0, str(ROOT))
-    from meshcheck.errors import MeshReadError
+    from meshcheck.model import MeshReadError
 
     if fmt == "all":
         fmt, data = FORMATS[data[0] % 4], data[1:]
@@ -90,11 +90,11 @@ def main() -> None:
         import numpy as np
 
         import meshcheck
-        from meshcheck.errors import MeshReadError
         from meshcheck.io.obj import read_obj
         from meshcheck.io.off import read_off
         from meshcheck.io.ply import read_ply
         from meshcheck.io.stl import read_stl
+        from meshcheck.model import MeshReadError
 
     readers = {"stl": read_stl, "obj": read_obj, "ply": read_ply, "off": read_off}
     warnings.simplefilter("error")  # a RuntimeWarning is a bug, as under pytest

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from meshcheck.findings import Severity
+from meshcheck.model import Severity
 
 
 @dataclass(frozen=True)

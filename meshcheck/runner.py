@@ -13,75 +13,9 @@ from typing import Any
 
 from meshcheck.checks import ALL, BY_CODE
 from meshcheck.checks.base import Check
-from meshcheck.errors import MeshReadError
-from meshcheck.findings import Finding, Severity
 from meshcheck.io import format_of
+from meshcheck.model import FileReport, Finding, MeshReadError, Severity
 from meshcheck.options import CheckOptions
-
-
-@dataclass(frozen=True)
-class FileReport:
-    """Everything known about one file, ready for any formatter."""
-
-    path: str
-    status: str  # "ok" (read and analysed) or "error" (could not be)
-    format: str | None
-    stats: dict[str, Any] | None
-    findings: tuple[Finding, ...]
-    error: dict[str, str] | None = None
-    source: dict[str, Any] | None = None
-    timings: dict[str, float] | None = None
-    verdict: str = ""
-    baselined_error: bool = False  # an unreadable file already recorded in the baseline
-
-    @classmethod
-    def from_dict(cls, record: dict[str, Any]) -> FileReport:
-        """Rebuild a report from its JSON record (the cache stores these)."""
-        findings = tuple(
-            Finding(
-                f["code"],
-                f["name"],
-                Severity.parse(f["severity"]),
-                f["message"],
-                int(f["count"]),
-                tuple(int(i) for i in f["sample"]),
-            )
-            for f in record["findings"]
-        )
-        return cls(
-            path=record["path"],
-            status=record["status"],
-            format=record["format"],
-            stats=record["stats"],
-            findings=findings,
-            error=record["error"],
-            source=record["source"],
-            verdict=record["verdict"],
-        )
-
-    def worst(self) -> Severity | None:
-        if self.status == "error":
-            return None if self.baselined_error else Severity.ERROR
-        return max((f.severity for f in self.findings), default=None)
-
-    def fails(self, threshold: Severity) -> bool:
-        worst = self.worst()
-        return worst is not None and worst >= threshold
-
-    def to_dict(self) -> dict[str, Any]:
-        record: dict[str, Any] = {
-            "path": self.path,
-            "status": self.status,
-            "format": self.format,
-            "verdict": self.verdict,
-            "stats": self.stats,
-            "findings": [f.to_dict() for f in self.findings],
-            "error": self.error,
-            "source": self.source,
-        }
-        if self.timings is not None:
-            record["timings"] = self.timings
-        return record
 
 
 @dataclass
@@ -156,7 +90,7 @@ def _guarded(path: str, options: CheckOptions, analyse: Callable[[], FileReport]
 def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
     from dataclasses import replace
 
-    from meshcheck import cache
+    from meshcheck.batch import cache
     from meshcheck.io import read_bytes, reader_for
 
     reader_for(path)  # refuse an unknown extension before reading
@@ -179,10 +113,10 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
 
     import numpy as np
 
-    from meshcheck import geometry, kernels, stats, topology
     from meshcheck.checks.base import Context
+    from meshcheck.core import geometry, kernels, stats, topology
+    from meshcheck.core.weld import first_vertex_of, weld
     from meshcheck.io import load, load_bytes
-    from meshcheck.weld import first_vertex_of, weld
 
     clock = _Clock(options.timings)
     kernels.preload(len(data) if data is not None else _file_size(path))
@@ -247,13 +181,13 @@ def _analyse_polygons(
     path: str, options: CheckOptions, mesh: Any, welded: Any, faces: Any, clock: Any
 ) -> FileReport:
     """A file with polygons of 4+ sides: topology on the polygons' sides (see
-    `meshcheck.polygons`), geometry on a triangulation inside each polygon."""
+    `meshcheck.core.polygons`), geometry on a triangulation inside each polygon."""
     import numpy as np
 
-    from meshcheck import geometry, stats, topology
     from meshcheck.checks.base import Context
-    from meshcheck.polygons import build, inner_triangulation
-    from meshcheck.weld import first_vertex_of
+    from meshcheck.core import geometry, stats, topology
+    from meshcheck.core.polygons import build, inner_triangulation
+    from meshcheck.core.weld import first_vertex_of
 
     n_real = welded.n_welded
     file_vertex = first_vertex_of(welded.remap, n_real)
@@ -349,7 +283,7 @@ def _finding_order(finding: Finding) -> tuple[int, str]:
 
 def locality_min_faces() -> int:
     """Face count from which ids are renumbered for cache locality (a test can lower it)."""
-    from meshcheck import locality
+    from meshcheck.core import locality
 
     return locality.MIN_FACES
 
@@ -363,7 +297,7 @@ def _reorder(mesh: Any, tri: Any, analysed: Any, file_vertex: Any):
     """
     import numpy as np
 
-    from meshcheck.locality import spatial_order
+    from meshcheck.core.locality import spatial_order
 
     rank, face_order, tri = spatial_order(mesh.vertices[file_vertex], tri)
     old_of_new = np.empty(rank.size, dtype=np.int64)

@@ -17,7 +17,7 @@ import pytest
 from click.testing import CliRunner
 
 import meshcheck.runner
-from meshcheck import cache
+from meshcheck.batch import cache
 from meshcheck.cli import main
 from meshcheck.options import CheckOptions
 from meshcheck.runner import check_path
@@ -238,7 +238,7 @@ def test_real_records_pass_the_validator_and_round_trip(tmp_path) -> None:
 
 
 def test_the_validator_knows_the_schema_fields() -> None:
-    from meshcheck.stats import STAT_NAMES
+    from meshcheck.core.stats import STAT_NAMES
 
     schema = json.loads(
         (Path(meshcheck.runner.__file__).parent / "report" / "report-v1.schema.json").read_text()

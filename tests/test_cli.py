@@ -179,12 +179,12 @@ def test_control_characters_in_names_are_escaped(tmp_path) -> None:
 
 @pytest.mark.parametrize("fmt", ["text", "json"])
 def test_internal_error_gives_exit_3_and_a_record(monkeypatch, fmt) -> None:
-    import meshcheck.topology
+    import meshcheck.core.topology
 
     def boom(*_a, **_k):
         raise RuntimeError("simulated bug")
 
-    monkeypatch.setattr(meshcheck.topology, "build", boom)
+    monkeypatch.setattr(meshcheck.core.topology, "build", boom)
     code, out = run("check", "--format", fmt, str(FIXTURES / "torus.obj"))
     assert code == 3 and "MC090" in out and "simulated bug" in out
 

@@ -516,12 +516,12 @@ def test_cli_exit_zero_and_clean_file(tmp_cwd) -> None:
 
 @pytest.mark.parametrize("name", NEW_FORMATS)
 def test_cli_internal_error_is_reported_in_every_format(tmp_cwd, monkeypatch, name) -> None:
-    import meshcheck.topology
+    import meshcheck.core.topology
 
     def boom(*_a, **_k):
         raise RuntimeError("simulated bug")
 
-    monkeypatch.setattr(meshcheck.topology, "build", boom)
+    monkeypatch.setattr(meshcheck.core.topology, "build", boom)
     result = cli("--format", name, str(FIXTURES / "torus.obj"))
     assert result.exit_code == 3 and "MC090" in result.output
     if name != "csv":  # the CSV has the code and the verdict, not the message

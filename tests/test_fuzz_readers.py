@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 
 import meshcheck
 from meshcheck.checks import BY_CODE
-from meshcheck.errors import MeshReadError
+from meshcheck.model import MeshReadError
 from tests.conftest import FIXTURES
 
 READERS = {

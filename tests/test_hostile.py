@@ -211,7 +211,7 @@ def test_size_and_face_limits_are_refused_up_front(tmp_path) -> None:
 def test_readers_refuse_declared_face_counts_above_the_limit(reader: str, name: str) -> None:
     from importlib import import_module
 
-    from meshcheck.errors import MeshReadError
+    from meshcheck.model import MeshReadError
 
     read = getattr(import_module(f"meshcheck.io.{reader}"), f"read_{reader}")
     with pytest.raises(MeshReadError) as caught:

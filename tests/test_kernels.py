@@ -1,4 +1,4 @@
-"""The compiled kernels give exactly the numpy path's answers (meshcheck.kernels).
+"""The compiled kernels give exactly the numpy path's answers (meshcheck.core.kernels).
 
 Each test computes the same thing twice, with MESHCHECK_KERNELS=numpy and =numba, and
 compares every array bit for bit. Skipped when numba is not installed.
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from meshcheck import check_file, geometry, kernels, topology, weld
+from meshcheck import check_file
+from meshcheck.core import geometry, kernels, topology, weld
 from tests.test_property import damaged_surface, torus
 
 pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
@@ -111,7 +112,7 @@ def test_every_fixture_report_is_identical(monkeypatch) -> None:
 
 
 def test_spatial_order_is_identical(monkeypatch) -> None:
-    from meshcheck.locality import spatial_order
+    from meshcheck.core.locality import spatial_order
 
     verts, faces = torus(30, 20)
     faces = faces[np.random.default_rng(5).permutation(len(faces))]

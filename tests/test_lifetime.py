@@ -130,7 +130,7 @@ def test_sigterm_and_sighup_stop_like_ctrl_c(tmp_path: Path, signum: int) -> Non
 FIX_WITH_STUCK_ENGINE = (
     "import meshcheck.repair.engines as e\n"
     "e.VERIFY_JOB = 'tests.engine_jobs:sleep_job'\n"
-    "from meshcheck.repair.command import fix\n"
+    "from meshcheck.cli.fix import fix\n"
     "fix()\n"
 )
 

@@ -9,7 +9,7 @@ import pytest
 
 import meshcheck.runner
 from meshcheck import check_file
-from meshcheck.locality import spatial_order
+from meshcheck.core.locality import spatial_order
 from tests.conftest import FIXTURES
 
 NAMES = sorted(p.name for p in FIXTURES.iterdir() if p.suffix in {".stl", ".obj", ".ply", ".off"})

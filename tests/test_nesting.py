@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import meshcheck
-from meshcheck.repair.command import fix
+from meshcheck.cli.fix import fix
 from tests.conftest import FIXTURES, write_obj
 
 

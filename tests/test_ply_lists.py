@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+from meshcheck.cli.fix import fix
 from meshcheck.options import CheckOptions
-from meshcheck.repair.command import fix
 from meshcheck.runner import check_path
 from tests.conftest import FIXTURES
 

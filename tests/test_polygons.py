@@ -147,7 +147,7 @@ def _fix(source: str, out: str) -> dict:
 
     from click.testing import CliRunner
 
-    from meshcheck.repair.command import fix
+    from meshcheck.cli.fix import fix
 
     result = CliRunner().invoke(fix, [source, "-o", out, "--no-verify", "--format", "json"])
     return json.loads(result.output)
@@ -205,7 +205,7 @@ def test_fix_writes_a_keyhole_polygon_back_whole(tmp_path) -> None:
 
     from click.testing import CliRunner
 
-    from meshcheck.repair.command import fix
+    from meshcheck.cli.fix import fix
 
     out = tmp_path / "out.obj"
     source = str(FIXTURES / "keyhole_polygon.obj")

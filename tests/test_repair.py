@@ -25,9 +25,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from meshcheck.cli.fix import fix
 from meshcheck.options import CheckOptions
 from meshcheck.repair import engines
-from meshcheck.repair.command import fix
 from meshcheck.runner import check_path
 from tests.conftest import ROOT
 
@@ -305,7 +305,7 @@ def test_text_report_names_steps_engines_and_proof(tmp_path) -> None:
 
 
 def test_fix_command_imports_only_click_and_the_standard_library() -> None:
-    probe = "import sys, meshcheck.repair.command; print('numpy' in sys.modules)"
+    probe = "import sys, meshcheck.cli.fix; print('numpy' in sys.modules)"
     result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
     assert result.stdout.strip() == "False"
 

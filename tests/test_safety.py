@@ -18,10 +18,10 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from meshcheck import safe_write
 from meshcheck.cli import main
+from meshcheck.cli.fix import fix
+from meshcheck.io import safe_write
 from meshcheck.repair import engines
-from meshcheck.repair.command import fix
 from tests.conftest import FIXTURES, split_runner
 
 REPAIR = FIXTURES / "repair"
@@ -269,7 +269,7 @@ def test_a_memory_limit_no_worker_can_start_under_is_refused() -> None:
 
 
 def test_the_default_memory_limit_is_a_share_of_the_machine() -> None:
-    from meshcheck.batch import memory_share
+    from meshcheck.batch.run import memory_share
 
     total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     assert memory_share(2) == max(512 << 20, int(total * 0.8) // 2)
@@ -277,7 +277,7 @@ def test_the_default_memory_limit_is_a_share_of_the_machine() -> None:
 
 
 def test_jobs_above_the_cpu_count_are_capped_unless_forced(monkeypatch) -> None:
-    import meshcheck.batch as batch
+    import meshcheck.batch.run as batch
 
     seen = []
     real = batch.run_batch

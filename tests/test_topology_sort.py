@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from meshcheck.topology import _sort_keys
+from meshcheck.core.topology import _sort_keys
 
 
 @pytest.mark.parametrize("top", [1, 10, 2**40, 2**50, 2**62])

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from meshcheck import weld as weld_module
-from meshcheck.weld import exact_groups, weld
+from meshcheck.core import weld as weld_module
+from meshcheck.core.weld import exact_groups, weld
 
 POINTS = np.array(
     [[0, 0, 0], [1, 0, 0], [0, 0, 0], [-0.0, 0, 0], [1, 0, 0], [np.nan, 0, 0], [np.nan, 0, 0],

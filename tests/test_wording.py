@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 import meshcheck
 from meshcheck.cli import main
-from meshcheck.repair.command import fix
+from meshcheck.cli.fix import fix
 from tests.conftest import FIXTURES, write_obj
 
 

@@ -14,14 +14,14 @@ from dataclasses import dataclass, field
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
-from meshcheck.findings import Diagnostic, Severity
+from meshcheck.model import Diagnostic, Severity
 
 if TYPE_CHECKING:
-    from meshcheck.geometry import Geometry
-    from meshcheck.mesh import Mesh
+    from meshcheck.core.geometry import Geometry
+    from meshcheck.core.mesh import Mesh
+    from meshcheck.core.topology import Topology
+    from meshcheck.core.weld import Weld
     from meshcheck.options import CheckOptions
-    from meshcheck.topology import Topology
-    from meshcheck.weld import Weld
 
 REQUIRED_SECTIONS = ("What it detects", "Why it matters", "Example", "How to fix", "Options")
 CODE_PATTERN = re.compile(r"^MC\d{3}$")
@@ -86,13 +86,13 @@ class Context:
     file_vertex: Any  # (V_welded,) first file vertex id of each welded vertex
     cache: dict[str, Any] = field(default_factory=dict)
     # A polygon mesh's topology holds virtual vertices (ids from n_real on, see
-    # meshcheck.polygons) and its geometry is measured on the fan triangles, another face
+    # meshcheck.core.polygons) and its geometry is measured on the fan triangles, another face
     # list; for a triangle mesh these default to the topology's own.
     geometry_faces: Any = None  # (F_g,) triangle index (in mesh.faces) of each measured face
     geometry_component: Any = None  # (F_g,) component of each measured face (-1: none)
     points: Any = None  # (V_topo, 3) positions of the topology's vertices
     n_real: int | None = None  # welded vertices (the rest are virtual)
-    polygon_shape: Any = None  # meshcheck.polygons.PolygonTopology of a polygon mesh
+    polygon_shape: Any = None  # meshcheck.core.polygons.PolygonTopology of a polygon mesh
     polygon_of_geometry: Any = None  # (F_g,) polygon of each measured fan triangle
 
     @property

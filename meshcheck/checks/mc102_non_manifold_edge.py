@@ -23,7 +23,7 @@ Options:
 from collections.abc import Iterator
 
 from meshcheck.checks.base import Context, plural
-from meshcheck.findings import Diagnostic
+from meshcheck.model import Diagnostic
 
 CODE = "MC102"
 NAME = "non-manifold-edge"

@@ -22,7 +22,7 @@ Options:
 from collections.abc import Iterator
 
 from meshcheck.checks.base import Context
-from meshcheck.findings import Diagnostic
+from meshcheck.model import Diagnostic
 
 CODE = "MC104"
 NAME = "degenerate-face"

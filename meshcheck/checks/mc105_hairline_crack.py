@@ -26,7 +26,7 @@ Options:
 from collections.abc import Iterator
 
 from meshcheck.checks.base import Context, plural
-from meshcheck.findings import Diagnostic
+from meshcheck.model import Diagnostic
 
 CODE = "MC105"
 NAME = "hairline-crack"
@@ -98,15 +98,15 @@ def _measures(topo, degenerate: int) -> tuple[int, int, int, int, int]:
 def _weld_effects(ctx: Context, distance: float) -> tuple[int, int, int, int, int]:
     """The measures after exactly the weld `--weld-tolerance distance` runs: every vertex of
     the file, chained within `distance` (a k-d tree), then the topology rebuilt."""
-    from meshcheck import topology
-    from meshcheck.weld import first_vertex_of, weld
+    from meshcheck.core import topology
+    from meshcheck.core.weld import first_vertex_of, weld
 
     welded = weld(ctx.mesh.vertices, "tolerance", distance)
     assert welded.remap is not None  # a fresh weld carries its map
     soup = ctx.mesh.corner_soup  # an STL's faces are its corners in order
     faces = welded.remap.reshape(-1, 3) if soup else welded.remap[ctx.mesh.faces]
     if ctx.polygon_shape is not None:  # a polygon mesh: its sides, as `check` counts them
-        from meshcheck.polygons import build
+        from meshcheck.core.polygons import build
 
         source = ctx.mesh.face_source
         assert source is not None  # a polygon mesh came from polygon records

@@ -25,7 +25,7 @@ Options:
 from collections.abc import Iterator
 
 from meshcheck.checks.base import Context, plural
-from meshcheck.findings import Diagnostic
+from meshcheck.model import Diagnostic
 
 CODE = "MC106"
 NAME = "folded-polygon"
@@ -37,7 +37,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     shape = ctx.polygon_shape
     if shape is None or not ctx.geom.finite or ctx.geometry_faces is None:
         return
-    from meshcheck.polygons import folded_polygons
+    from meshcheck.core.polygons import folded_polygons
 
     fan_polygon = ctx.polygon_of_geometry
     folded = folded_polygons(

@@ -27,7 +27,7 @@ Options:
 from collections.abc import Iterator
 
 from meshcheck.checks.base import Context
-from meshcheck.findings import Diagnostic
+from meshcheck.model import Diagnostic
 
 CODE = "MC204"
 NAME = "gauss-bonnet"
@@ -56,7 +56,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     failed = not np.isfinite(defect) or abs(defect - expected) > tolerance
     if failed and ctx.polygon_shape is not None:
         # the fan's angles fold in a concave or keyhole polygon: judge each polygon's own
-        from meshcheck.polygons import corner_angle_sums
+        from meshcheck.core.polygons import corner_angle_sums
 
         angle_sum = corner_angle_sums(ctx.polygon_shape, ctx.positions()[:n])
         defect = float((full - angle_sum)[used].sum())

@@ -33,7 +33,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from meshcheck.checks.base import Context, plural
-from meshcheck.findings import Diagnostic
+from meshcheck.model import Diagnostic
 
 CODE = "MC403"
 NAME = "inverted-solid"
@@ -63,7 +63,7 @@ def shell_plan(ctx: Context) -> Any:
         )
         solid = topo.comp_closed & topo.comp_orientable & ~(flips > 0)
         if (solid & (volume < 0)).any() or solid.sum() >= 2:
-            from meshcheck.nesting import plan
+            from meshcheck.core.nesting import plan
 
             found = plan(ctx.positions(), topo.faces, topo.face_component, volume, solid)
     ctx.cache["shell_plan"] = found

@@ -1,4 +1,4 @@
-"""Readers by file extension, and `load`, the one entry point that turns a path into a Mesh.
+"""Mesh files: the format registry (`registry.FORMATS`) and `load`, which turns a path into a Mesh.
 
 `load` refuses what is not a regular file or is larger than the limit before reading a byte,
 and turns every reader failure into a MeshReadError with a code. The file is opened without
@@ -15,20 +15,14 @@ import stat
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from meshcheck.errors import MeshReadError
+from meshcheck.io.registry import EXTENSIONS, format_for
+from meshcheck.model import MeshReadError
 
 if TYPE_CHECKING:
-    from meshcheck.mesh import Mesh
+    from meshcheck.core.mesh import Mesh
 
-#: extension -> (format name, reader module, reader function name); imported on first use
-LOADERS: dict[str, tuple[str, str, str]] = {
-    ".stl": ("stl", "meshcheck.io.stl", "read_stl"),
-    ".obj": ("obj", "meshcheck.io.obj", "read_obj"),
-    ".ply": ("ply", "meshcheck.io.ply", "read_ply"),
-    ".off": ("off", "meshcheck.io.off", "read_off"),
-}
-
-MESH_EXTENSIONS = tuple(LOADERS)
+#: the extensions meshcheck reads, from the one format registry
+MESH_EXTENSIONS = EXTENSIONS
 
 #: A reader note starting with this is a format rule the file breaks but that could be read
 #: past unambiguously (a blank PLY header line, a missing `endsolid`); MC017 reports them.
@@ -37,19 +31,17 @@ DEVIATION = "format deviation: "
 
 def format_of(path: str) -> str | None:
     """The format name for a path's extension (case-insensitive), or None."""
-    entry = LOADERS.get(os.path.splitext(path)[1].lower())
-    return entry[0] if entry else None
+    found = format_for(path)
+    return found.name if found else None
 
 
 def reader_for(path: str) -> Callable[..., Mesh]:
     """The reader function for a path, or MC007 for an extension no reader handles."""
-    import importlib
-
-    entry = LOADERS.get(os.path.splitext(path)[1].lower())
-    if entry is None:
+    found = format_for(path)
+    if found is None:
         known = ", ".join(MESH_EXTENSIONS)
         raise MeshReadError("MC007", f"unsupported file type (meshcheck reads {known})")
-    return getattr(importlib.import_module(entry[1]), entry[2])
+    return found.read
 
 
 def _kind(mode: int) -> str:

@@ -11,23 +11,28 @@ nothing else is not an OBJ file); `mtllib`/`maplib` names are recorded, never op
 from __future__ import annotations
 
 import re
+from typing import Any
 
 import numpy as np
 
-from meshcheck.errors import MeshReadError
+from meshcheck._version import __version__
+from meshcheck.core.attributed import MeshState, record_of_corner, with_changes
+from meshcheck.core.mesh import Mesh, SourceFacts
 from meshcheck.io import DEVIATION, refuse_faces
 from meshcheck.io.text import (
     fan_triangulate,
     fast_table,
     first_out_of_range,
     normalise_text,
+    number_lines,
     polygon_size_counts,
     shown,
+    strip_comments,
     to_float,
     to_int,
     tokenize,
 )
-from meshcheck.mesh import Mesh, SourceFacts
+from meshcheck.model import MeshReadError
 
 _LEADING_SPACE = re.compile(rb"(?m)^[ \t\v\f]+")
 _SLASH_PARTS = re.compile(rb"/[^\s]*")
@@ -189,3 +194,173 @@ def _drop_keywords(chunk: bytes) -> bytes:
     keep[0] = False
     keep[np.flatnonzero(raw[:-1] == 10) + 1] = False
     return raw[keep].tobytes()
+
+
+# -- attributes a repair carries ---------------------------------------------------------
+
+
+_OBJ_STATE = (b"o", b"g", b"usemtl", b"s")
+
+
+_OBJ_IGNORED = (b"vt", b"vn", b"v", b"f", b"mtllib", *_OBJ_STATE)
+
+
+def read_attributes(state: MeshState, mesh: Mesh, data: bytes) -> MeshState:
+    text, _ = normalise_text(data, "obj")
+    mtllib = tuple(
+        line.strip() for line in text.split(b"\n") if line.lstrip().startswith(b"mtllib")
+    )
+    lines = strip_comments(text).split(b"\n")
+    uv_lines: list[bytes] = []
+    normal_lines: list[bytes] = []
+    sizes: list[int] = []
+    vt_flat: list[int] = []
+    vn_flat: list[int] = []
+    group_of_poly: list[int] = []
+    groups: dict[tuple[bytes, ...], int] = {}
+    current = {key: b"" for key in _OBJ_STATE}
+    dropped: list[tuple[str, str]] = []
+    other: set[str] = set()
+    wide_vertices = False
+    for raw in lines:
+        words = raw.split()
+        if not words:
+            continue
+        key = words[0]
+        if key == b"v" and raw.lstrip()[1:2] in (b" ", b"\t"):
+            wide_vertices = wide_vertices or len(words) > 4
+        elif key == b"vt":
+            uv_lines.append(b" ".join(words[1:]))
+        elif key == b"vn":
+            normal_lines.append(b" ".join(words[1:]))
+        elif key == b"f" and raw.lstrip()[1:2] in (b" ", b"\t"):
+            n_uv, n_normal = len(uv_lines), len(normal_lines)
+            sizes.append(len(words) - 1)
+            for corner in words[1:]:
+                parts = corner.split(b"/")
+                vt_flat.append(_obj_index(parts[1] if len(parts) > 1 else b"", n_uv))
+                vn_flat.append(_obj_index(parts[2] if len(parts) > 2 else b"", n_normal))
+            state_key = tuple(current[k] for k in _OBJ_STATE)
+            group_of_poly.append(groups.setdefault(state_key, len(groups)))
+        elif key in _OBJ_STATE:
+            current[key] = b" ".join(words)
+        elif key not in _OBJ_IGNORED:
+            other.add(key.decode("latin-1")[:12])
+    if wide_vertices:
+        dropped.append(("OBJ vertex colours/weights on `v` lines", "not carried by the repair"))
+    if other:
+        names = ", ".join(sorted(other))
+        dropped.append((f"OBJ statements {names}", "not faces: the repair writes faces only"))
+    size_array = np.asarray(sizes, dtype=np.int64)
+    if size_array.size != mesh.source.polygons:
+        dropped.append(
+            ("OBJ texture coordinates, normals and groups", "face records did not line up")
+        )
+        return with_changes(state, extras={"dropped": tuple(dropped), "mtllib": mtllib})
+    corners = {}
+    kept = []
+    vt = np.asarray(vt_flat, dtype=np.int64)
+    vn = np.asarray(vn_flat, dtype=np.int64)
+    if uv_lines and (vt >= 0).any():
+        corners["uv"] = fan_triangulate(size_array, vt)[0]
+        kept.append(f"texture coordinates on {int((corners['uv'] >= 0).sum())} corners")
+    if normal_lines and (vn >= 0).any():
+        corners["normal"] = fan_triangulate(size_array, vn)[0]
+        kept.append(f"normals on {int((corners['normal'] >= 0).sum())} corners")
+    per_face = dict(state.per_face)
+    group_list = sorted(groups, key=lambda key: groups[key])
+    if any(any(k) for k in group_list):
+        poly_group = np.asarray(group_of_poly, dtype=np.int64)
+        per_face["group"] = poly_group[state.per_face["polygon"]]
+        kept.append("groups/objects/materials/smoothing statements")
+    for name in ("uv", "normal"):
+        if name in corners and corners[name].shape[0] != state.n_faces:
+            dropped.append(("OBJ corner attributes", "face records did not line up"))
+            return with_changes(state, extras={"dropped": tuple(dropped), "mtllib": mtllib})
+    if mtllib:
+        kept.append("mtllib references")
+    return with_changes(
+        state,
+        corners=corners,
+        per_face=per_face,
+        extras={
+            "uv_lines": tuple(uv_lines),
+            "normal_lines": tuple(normal_lines),
+            "groups": tuple(group_list),
+            "mtllib": mtllib,
+            "kept": tuple(kept),
+            "dropped": tuple(dropped),
+        },
+    )
+
+
+def _obj_index(token: bytes, count: int) -> int:
+    """A 1-based (or negative, relative) OBJ attribute index as 0-based, -1 when absent/bad."""
+    if not token:
+        return -1
+    try:
+        value = int(token)
+    except ValueError:
+        return -1
+    index = count + value if value < 0 else value - 1
+    return index if 0 <= index < count else -1
+
+
+# -- writer (meshcheck fix) ----------------------------------------------------------------
+
+
+def write(state: MeshState, sizes: Any, flat: Any, carry: bool) -> tuple[bytes, list[str]]:
+    extras = state.extras
+    lines = [f"# written by meshcheck fix {__version__}"]
+    if carry:
+        lines += [m.decode("utf-8", "replace") for m in extras.mtllib]
+    lines += number_lines("v ", state.vertices)
+    uv = state.corners.get("uv") if carry else None
+    normal = state.corners.get("normal") if carry else None
+    if uv is not None:
+        lines += ["vt " + t.decode("utf-8", "replace") for t in extras.uv_lines]
+    if normal is not None:
+        lines += ["vn " + t.decode("utf-8", "replace") for t in extras.normal_lines]
+    record = record_of_corner(sizes)
+    tokens = (state.faces.reshape(-1)[flat] + 1).astype(str).astype(object)
+    notes = []
+    parts = []
+    for values, what in ((uv, "texture coordinates"), (normal, "normals")):
+        if values is None:
+            parts.append((np.zeros(flat.size, dtype=bool), None))
+            continue
+        index = values.reshape(-1)[flat]
+        whole = np.bincount(record, weights=index < 0, minlength=sizes.size) == 0
+        parts.append((whole[record], (index + 1).astype(str).astype(object)))
+        if (~whole).any():
+            notes.append(
+                f"{int((~whole).sum())} faces written without {what} "
+                "(they had none, or a step added them)"
+            )
+    (has_uv, uv_text), (has_n, n_text) = parts
+    if uv_text is not None:
+        tokens = np.where(has_uv, tokens + "/" + uv_text, tokens)
+    if n_text is not None:
+        tokens = np.where(has_n, tokens + np.where(has_uv, "/", "//") + n_text, tokens)
+    group = state.per_face.get("group") if carry else None
+    face_of_record = flat[np.cumsum(sizes) - sizes] // 3 if sizes.size else flat
+    start = np.concatenate(([0], np.cumsum(sizes))).tolist()
+    token_list = tokens.tolist()
+    statements = list(extras.groups)
+    current: tuple[bytes, ...] = (b"", b"", b"", b"")
+    for r in range(sizes.size):
+        if group is not None:
+            g = int(group[face_of_record[r]])
+            wanted = statements[g] if g >= 0 else _added(current)
+            for old, new in zip(current, wanted, strict=True):
+                if new and new != old:
+                    lines.append(new.decode("utf-8", "replace"))
+            current = wanted
+        lines.append("f " + " ".join(token_list[start[r] : start[r + 1]]))
+    return ("\n".join(lines) + "\n").encode("utf-8"), notes
+
+
+def _added(current: tuple[bytes, ...]) -> tuple[bytes, ...]:
+    """The statements for faces a step added: the current ones, in a group of their own."""
+    o, _, usemtl, smooth = current
+    return (o, b"g meshcheck_added_faces", usemtl, smooth)

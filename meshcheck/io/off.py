@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from meshcheck.errors import MeshReadError
+from meshcheck.core.attributed import MeshState, with_changes
+from meshcheck.core.mesh import Mesh, SourceFacts
 from meshcheck.io import refuse_faces
 from meshcheck.io.text import (
     Tokens,
@@ -29,13 +31,14 @@ from meshcheck.io.text import (
     first_token_at,
     nonblank_lines,
     normalise_text,
+    number_lines,
     polygon_size_counts,
     shown,
     to_float,
     to_int,
     tokenize,
 )
-from meshcheck.mesh import Mesh, SourceFacts
+from meshcheck.model import MeshReadError
 
 _KEYWORD = re.compile(r"^(ST)?(C)?(N)?(4)?(n)?OFF$")
 _GLUED = re.compile(rb"^((?:ST)?C?N?4?n?OFF)(\d+)$")
@@ -293,3 +296,33 @@ def _walk(tokens: Tokens, start: int, nf: int) -> tuple[np.ndarray, np.ndarray, 
         record_start[record] = pos
         pos += 1 + n
     return record_start, sizes, pos
+
+
+# -- attributes a repair carries ---------------------------------------------------------
+
+
+_OFF_KEYWORD = re.compile(rb"^\s*(ST)?(C)?(N)?OFF")
+
+
+def read_attributes(state: MeshState, mesh: Mesh, data: bytes) -> MeshState:
+    match = _OFF_KEYWORD.match(data[:64])
+    if not match or not any(match.groups()):
+        return state
+    names = ("texture coordinates", "colours", "normals")
+    what = "OFF vertex " + "/".join(n for n, g in zip(names, match.groups(), strict=True) if g)
+    return with_changes(
+        state, extras={"dropped": ((what, "the OFF writer writes positions only"),)}
+    )
+
+
+# -- writer (meshcheck fix) ----------------------------------------------------------------
+
+
+def write(state: MeshState, sizes: Any, flat: Any, carry: bool) -> tuple[bytes, list[str]]:
+    lines = ["OFF", f"{state.n_vertices} {sizes.size} 0"]
+    lines += number_lines("", state.vertices)
+    vertex = state.faces.reshape(-1)[flat].tolist()
+    start = np.concatenate(([0], np.cumsum(sizes))).tolist()
+    for r, size in enumerate(sizes.tolist()):
+        lines.append(f"{size} " + " ".join(map(str, vertex[start[r] : start[r + 1]])))
+    return ("\n".join(lines) + "\n").encode("ascii"), []

@@ -20,7 +20,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from meshcheck.errors import MeshReadError
+from meshcheck._version import __version__
+from meshcheck.core.attributed import MeshState, record_of_corner, with_changes
+from meshcheck.core.mesh import Mesh, SourceFacts
 from meshcheck.io import DEVIATION, refuse_faces
 from meshcheck.io.text import (
     fan_triangulate,
@@ -37,7 +39,7 @@ from meshcheck.io.text import (
     tokenize,
     wide_encoding,
 )
-from meshcheck.mesh import Mesh, SourceFacts
+from meshcheck.model import MeshReadError
 
 SCALAR_TYPES = {
     "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
@@ -741,3 +743,94 @@ def _ascii_indices(words: list, cursor: np.ndarray, counts: np.ndarray, at_recor
     at = cursor[record_of] + 1 + within
     where = lambda k: at_record(int(record_of[k]))  # noqa: E731
     return to_int([words[i] for i in at.tolist()], "PLY vertex index", where)
+
+
+# -- attributes a repair carries ---------------------------------------------------------
+
+
+def read_attributes(state: MeshState, mesh: Mesh, data: bytes) -> MeshState:
+    """PLY vertex properties, read by the reader's own parser: scalars are carried, lists and
+    other elements are named as dropped."""
+    from meshcheck.model import MeshReadError
+
+    try:
+        found = read_vertex_properties(data)
+    except MeshReadError:
+        return state  # the check already refused the file; nothing to carry
+    dropped: list[tuple[str, str]] = []
+    if found.face_properties:
+        dropped.append((f"PLY face properties {', '.join(found.face_properties)}", "not carried"))
+    for name in found.other_elements:
+        dropped.append((f"PLY element '{name}'", "only vertices and faces are written"))
+    if found.lists:
+        dropped.append(
+            (
+                f"PLY vertex list properties {', '.join(found.lists)}",
+                "the PLY writer carries scalar vertex properties only",
+            )
+        )
+    if not found.scalars:
+        return with_changes(state, extras={"dropped": tuple(dropped)})
+    count = len(next(iter(found.scalars.values())))
+    if count != state.n_vertices:
+        dropped.append(("PLY vertex properties", "vertex records did not line up"))
+        return with_changes(state, extras={"dropped": tuple(dropped)})
+    out_dtype = np.dtype(
+        [(name, "<" + column.dtype.str[1:]) for name, column in found.scalars.items()]
+    )
+    vertex_data = np.empty(count, dtype=out_dtype)
+    for name, column in found.scalars.items():
+        vertex_data[name] = column
+    kept = (f"PLY vertex properties {', '.join(found.scalars)}",)
+    return with_changes(
+        state, vertex_data=vertex_data, extras={"kept": kept, "dropped": tuple(dropped)}
+    )
+
+
+# -- writer (meshcheck fix) ----------------------------------------------------------------
+
+
+def write(state: MeshState, sizes: Any, flat: Any, carry: bool) -> tuple[bytes, list[str]]:
+    vertices = state.vertices
+    single = vertices.astype(np.float32)
+    exact = np.array_equal(single.astype(np.float64), vertices, equal_nan=True)
+    kind = ("float", "<f4") if exact else ("double", "<f8")
+    fields = [(axis, kind[1]) for axis in "xyz"]
+    data = state.vertex_data if carry else None
+    names = list(data.dtype.names or ()) if data is not None else []
+    fields += [(name, data.dtype[name].str) for name in names] if data is not None else []
+    records = np.empty(state.n_vertices, dtype=np.dtype(fields))
+    for k, axis in enumerate("xyz"):
+        records[axis] = vertices[:, k]
+    for name in names:
+        assert data is not None
+        records[name] = data[name]
+    ply_type = {"f4": "float", "f8": "double", "u1": "uchar", "i1": "char"}
+    ply_type |= {"u2": "ushort", "i2": "short", "u4": "uint", "i4": "int"}
+    wide = sizes.size and int(sizes.max()) > 255
+    count_type, count_code = ("int", "i4") if wide else ("uchar", "u1")
+    header = [
+        "ply",
+        "format binary_little_endian 1.0",
+        f"comment written by meshcheck fix {__version__}",
+        f"element vertex {state.n_vertices}",
+    ]
+    header += [f"property {kind[0]} {axis}" for axis in "xyz"]
+    header += [f"property {ply_type[data.dtype[n].str[1:]]} {n}" for n in names if data is not None]
+    header += [f"element face {sizes.size}", f"property list {count_type} int vertex_indices"]
+    header.append("end_header")
+    count_size = np.dtype(count_code).itemsize
+    record_bytes = count_size + 4 * sizes
+    total = int(record_bytes.sum())
+    body = np.zeros(total, dtype=np.uint8)
+    starts = (np.cumsum(record_bytes) - record_bytes).astype(np.int64)
+    count_bytes = sizes.astype("<" + count_code).view(np.uint8).reshape(-1, count_size)
+    body[(starts[:, None] + np.arange(count_size)).reshape(-1)] = count_bytes.reshape(-1)
+    index = state.faces.reshape(-1)[flat].astype("<i4").view(np.uint8)
+    record = record_of_corner(sizes)
+    within = np.arange(flat.size) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    first_byte = starts[record] + count_size + 4 * within
+    body[(first_byte[:, None] + np.arange(4)).reshape(-1)] = index
+    text = ("\n".join(header) + "\n").encode("ascii")
+    notes = [] if exact else ["coordinates written as double (float32 would round them)"]
+    return text + records.tobytes() + body.tobytes(), notes

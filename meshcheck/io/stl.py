@@ -13,9 +13,14 @@ reader) joins them.
 
 from __future__ import annotations
 
+import struct
+from typing import Any
+
 import numpy as np
 
-from meshcheck.errors import MeshReadError
+from meshcheck._version import __version__
+from meshcheck.core.attributed import MeshState, with_changes
+from meshcheck.core.mesh import Mesh, SourceFacts
 from meshcheck.io import DEVIATION, refuse_faces
 from meshcheck.io.text import (
     normalise_text,
@@ -25,7 +30,7 @@ from meshcheck.io.text import (
     tokenize,
     wide_encoding,
 )
-from meshcheck.mesh import Mesh, SourceFacts
+from meshcheck.model import MeshReadError
 
 _RECORD = np.dtype(
     [("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")]
@@ -218,3 +223,44 @@ def _misplaced(short: np.ndarray, named: np.ndarray, kind: dict, stop: int) -> i
         allowed[at[at < short.size]] = True
     bad = np.flatnonzero(~allowed[:stop])
     return int(bad[0]) if bad.size else None
+
+
+# -- attributes a repair carries ---------------------------------------------------------
+
+
+def read_attributes(state: MeshState, mesh: Mesh, data: bytes) -> MeshState:
+    if mesh.source.encoding != "binary" or state.n_faces == 0:
+        return state
+    record = np.dtype([("head", "V48"), ("attribute", "<u2")])
+    attrs = np.frombuffer(data, dtype=record, count=state.n_faces, offset=84)["attribute"]
+    if not attrs.any():
+        return state
+    per_face = dict(state.per_face)
+    per_face["stl_attribute"] = attrs.astype(np.uint16)
+    kept = (f"STL attribute bytes on {int((attrs != 0).sum())} facets",)
+    return with_changes(state, per_face=per_face, extras={"kept": kept})
+
+
+# -- writer (meshcheck fix) ----------------------------------------------------------------
+
+
+def write(state: MeshState, sizes: Any, flat: Any, carry: bool) -> tuple[bytes, list[str]]:
+    """Binary STL (triangles only: `sizes`/`flat` unused); `carry` keeps attribute bytes."""
+    notes = ["facet normals recomputed from the winding"]
+    corners = state.vertices[state.faces] if state.n_faces else np.zeros((0, 3, 3))
+    single = corners.astype(np.float32)
+    with np.errstate(all="ignore"):
+        if not np.array_equal(single.astype(np.float64), corners, equal_nan=True):
+            notes.append("coordinates rounded to float32 (STL stores single precision)")
+        p = single.astype(np.float64)
+        normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        length = np.linalg.norm(normal, axis=1)
+        normal = np.where(length[:, None] > 0, normal / np.where(length > 0, length, 1)[:, None], 0)
+    record = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+    out = np.zeros(state.n_faces, dtype=record)
+    out["normal"] = normal
+    out["corners"] = single
+    if carry and "stl_attribute" in state.per_face:
+        out["attribute"] = state.per_face["stl_attribute"]
+    header = f"meshcheck fix {__version__}: binary STL".encode("ascii").ljust(80, b" ")
+    return header + struct.pack("<I", state.n_faces) + out.tobytes(), notes

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshcheck.errors import MeshReadError
+from meshcheck.model import MeshReadError
 
 _WHITESPACE = np.zeros(256, dtype=bool)
 _WHITESPACE[[9, 10, 11, 12, 13, 32]] = True  # exactly the set bytes.split() splits on
@@ -310,3 +310,7 @@ def polygon_size_counts(sizes: np.ndarray) -> dict[int, int]:
         return {}
     values, counts = np.unique(sizes, return_counts=True)
     return {int(v): int(c) for v, c in zip(values, counts, strict=True)}
+
+
+def number_lines(prefix: str, rows: np.ndarray) -> list[str]:
+    return [prefix + " ".join(repr(x) for x in row) for row in rows.tolist()]

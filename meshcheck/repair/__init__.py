@@ -7,7 +7,7 @@ travel with their corners through every step, writers that replace OUT atomicall
 (pymeshlab, manifold3d) run in a child process under time and memory limits, and the proof:
 every check of the catalogue on the input and on the written bytes, diffed per code.
 
-Importing this package (and `meshcheck.repair.command`) loads neither numpy nor an engine, so
+Importing this package (and `meshcheck.cli.fix`) loads neither numpy nor an engine, so
 `meshcheck --version` stays fast; the modules that do are imported when `fix` runs.
 """
 

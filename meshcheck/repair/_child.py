@@ -38,7 +38,7 @@ def main(payload_path: str, result_path: str) -> int:
     with open(payload_path, "rb") as handle:
         job = pickle.load(handle)
     if "parent" in job:
-        from meshcheck.lifetime import die_with_parent
+        from meshcheck.batch.lifetime import die_with_parent
 
         die_with_parent(int(job["parent"]))  # a killed `fix` takes its engine with it
     _limit(job["memory"], job["timeout"])

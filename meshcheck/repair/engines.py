@@ -245,7 +245,7 @@ def _pymeshlab_op(
     elif name == "keep-largest":
         import numpy as np
 
-        from meshcheck.topology import build
+        from meshcheck.core.topology import build
 
         faces = np.asarray(ms.current_mesh().face_matrix(), dtype=np.int64)
         largest = int(build(faces, ms.current_mesh().vertex_number()).comp_faces.max())
@@ -316,8 +316,8 @@ def verify_job(payload: dict[str, Any]) -> dict[str, Any]:
     import manifold3d
     import numpy as np
 
+    from meshcheck.core.weld import weld
     from meshcheck.io import load
-    from meshcheck.weld import weld
 
     path = _private_copy(payload["name"], payload["data"])
     mesh = load(path, len(payload["data"]) + 1)

@@ -16,8 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from meshcheck.checks import BY_CODE
-from meshcheck.errors import MeshReadError
-from meshcheck.findings import Severity
+from meshcheck.model import MeshReadError, Severity
 from meshcheck.options import CheckOptions
 from meshcheck.repair.engines import EngineError, Limits
 from meshcheck.repair.proof import Proof

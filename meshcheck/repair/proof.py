@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from meshcheck.findings import Severity
+from meshcheck.model import Severity
 from meshcheck.runner import FileReport
 
 

@@ -1,9 +1,9 @@
 """The repair steps: each takes a MeshState and returns a new one plus a record of what it did.
 
 Default steps apply the exact answers meshcheck's own core already holds (engine "meshcheck"):
-the exact weld (`meshcheck.weld`), duplicate and degenerate faces (the same keys `meshcheck
+the exact weld (`meshcheck.core.weld`), duplicate and degenerate faces (the same keys `meshcheck
 check` uses), unreferenced vertices, the faces to flip per orientable patch (the orientation
-double cover in `meshcheck.topology`) and the sign of each closed component's volume. That is
+double cover in `meshcheck.core.topology`) and the sign of each closed component's volume. That is
 safer than an engine's heuristics: what check reports is exactly what is changed.
 
 Opt-in steps that add or remove geometry go to pymeshlab in a child process (`engines`), and
@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from meshcheck.repair.state import MeshState, degenerate_mask, duplicate_mask
-from meshcheck.weld import exact_groups
+from meshcheck.core.attributed import MeshState, degenerate_mask, duplicate_mask
+from meshcheck.core.weld import exact_groups
 
 #: How far (as a fraction of the way to its fan's centre) a split vertex copy is moved, so that
 #: an exact weld (what `meshcheck check` and slicers do) cannot join the copies again.
@@ -162,7 +162,7 @@ def _has_polygons(state: MeshState) -> bool:
 def _duplicate_polygons(state: MeshState, topo: np.ndarray) -> np.ndarray:
     """Faces of units (an input polygon's triangles, or a lone triangle) whose vertex set
     repeats an earlier unit's."""
-    from meshcheck.polygons import repeated_vertex_sets
+    from meshcheck.core.polygons import repeated_vertex_sets
 
     poly = state.per_face["polygon"]
     count = np.bincount(poly[poly >= 0]) if (poly >= 0).any() else np.zeros(0, dtype=np.int64)
@@ -220,7 +220,7 @@ def remove_unreferenced(state: MeshState) -> tuple[MeshState, StepRecord]:
 
 def _topology(state: MeshState) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
     """Topology of the non-degenerate faces; also their ids, the topo faces and positions."""
-    from meshcheck.topology import build
+    from meshcheck.core.topology import build
 
     topo_faces, count, groups = state.topo_faces()
     analysed = np.flatnonzero(~degenerate_mask(topo_faces)) if state.n_faces else topo_faces[:0, 0]
@@ -235,13 +235,13 @@ def _polygon_topology(
     state: MeshState, topo_faces: np.ndarray, analysed: np.ndarray, count: int, positions: Any
 ) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
     """The topology of a state that still holds input polygons, judged by their sides (as
-    `check` judges them, see meshcheck.polygons), expressed per analysed fan face: a face
+    `check` judges them, see meshcheck.core.polygons), expressed per analysed fan face: a face
     takes its polygon's component and flip. Polygons that lost a fan triangle are judged as
     their remaining triangles."""
     from dataclasses import replace
 
-    from meshcheck.polygons import build as polygon_build
-    from meshcheck.topology import build
+    from meshcheck.core.polygons import build as polygon_build
+    from meshcheck.core.topology import build
 
     poly, fan = state.per_face["polygon"], state.per_face["fan"]
     n = poly.size
@@ -329,7 +329,7 @@ def outward(state: MeshState) -> tuple[MeshState, StepRecord]:
     """Flip closed, consistently wound components wound against their nesting (MC403)."""
     if state.n_faces == 0:
         return state, StepRecord("outward", "meshcheck", "no change", "no faces")
-    from meshcheck.geometry import measure
+    from meshcheck.core.geometry import measure
 
     topo, analysed, _, positions = _topology(state)
     used = np.zeros(positions.shape[0], dtype=bool)
@@ -349,7 +349,7 @@ def outward(state: MeshState) -> tuple[MeshState, StepRecord]:
         if open_comps
         else ""
     )
-    from meshcheck.nesting import plan
+    from meshcheck.core.nesting import plan
 
     # the nonzero winding rule decides (cavities inward, embedded solids outward), and the
     # flips it asks for leave the solid a slicer fills unchanged; crossing shells are left

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshcheck import kernels
+from meshcheck.core import kernels
 
 
 @dataclass(frozen=True)
@@ -152,7 +152,7 @@ def tolerance_groups(vertices: np.ndarray, tolerance: float) -> np.ndarray:
         with np.errstate(all="raise"):
             pairs = cKDTree(points[finite]).query_pairs(tolerance, output_type="ndarray")
     except (ValueError, OverflowError, FloatingPointError):
-        from meshcheck.errors import MeshReadError
+        from meshcheck.model import MeshReadError
 
         largest = float(np.abs(points[finite]).max())
         raise MeshReadError(

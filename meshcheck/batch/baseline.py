@@ -47,7 +47,7 @@ MAX_BASELINE_BYTES = 256 << 20
 
 
 def load(path: str) -> dict[str, dict[str, int]]:
-    from meshcheck.config import SmallFileError, read_small_file
+    from meshcheck.batch.config import SmallFileError, read_small_file
 
     try:
         data = json.loads(read_small_file(path, MAX_BASELINE_BYTES).decode("utf-8"))

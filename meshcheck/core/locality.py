@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshcheck import kernels
+from meshcheck.core import kernels
 
 #: below this many faces reordering costs about what it saves (measured: break-even near 1M
 #: shuffled triangles, 3 s saved of 19 s at 4M)

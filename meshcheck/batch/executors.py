@@ -307,7 +307,7 @@ def _check_on_worker(
     the helper is killed (MC010); a helper that dies is its file's MC014. Both records, and
     their messages, are the local executor's.
     """
-    from meshcheck.batch import _death
+    from meshcheck.batch.run import _death
     from meshcheck.runner import error_report
 
     for attempt in range(2):  # an idle helper may have gone since: one retry on a fresh one
@@ -349,7 +349,7 @@ _BOOTSTRAP = (
     "tasks = Connection(int(sys.argv[1]), writable=False)\n"
     "results = Connection(int(sys.argv[2]), readable=False)\n"
     "sys.path[:], parent, memory_limit = tasks.recv()\n"
-    "from meshcheck.executors import _helper_main\n"
+    "from meshcheck.batch.executors import _helper_main\n"
     "_helper_main(tasks, results, parent, memory_limit)\n"
 )
 
@@ -451,7 +451,7 @@ def _helper_main(tasks: Any, results: Any, parent: int, memory_limit: int) -> No
     """In the helper: the local worker's set-up, then check_path on file after file."""
     import threading
 
-    from meshcheck.batch import prepare_worker
+    from meshcheck.batch.run import prepare_worker
 
     prepare_worker(memory_limit)  # as a local worker
     threading.Thread(target=_leave_with, args=(parent,), daemon=True).start()

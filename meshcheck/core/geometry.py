@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshcheck import kernels
+from meshcheck.core import kernels
 
 
 @dataclass(frozen=True)

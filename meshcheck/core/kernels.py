@@ -81,7 +81,7 @@ def _load() -> ModuleType | None:
     try:
         with warnings.catch_warnings():  # e.g. no writable cache folder: compile every time
             warnings.simplefilter("ignore")
-            from meshcheck import _numba_kernels as compiled
+            from meshcheck.core import _numba_kernels as compiled
 
             _warm_up(compiled)
     except Exception:  # no numba, no LLVM here, or no memory to compile: numpy still works

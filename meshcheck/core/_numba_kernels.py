@@ -1,4 +1,4 @@
-"""numba bodies of `meshcheck.kernels` (imported only through it; compiled once, then cached).
+"""numba bodies of `meshcheck.core.kernels` (imported only through it; compiled once, then cached).
 
 Every loop here runs over array elements in compiled code; each function states the numpy
 function whose answer it must equal.

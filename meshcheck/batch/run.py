@@ -65,7 +65,7 @@ def _worker_main(
     not_ours: Sequence[Connection] = (),
 ) -> None:
     """Worker loop: receive (index, path, options), send (index, report dict)."""
-    from meshcheck.lifetime import die_with_parent
+    from meshcheck.batch.lifetime import die_with_parent
 
     # the supervisor's ends of this and every other worker's pipe came with the fork: close
     # them, so a supervisor that dies leaves this worker reading EOF; and die with it anyway

@@ -1,7 +1,7 @@
 """`meshcheck fix`: the click command. Parses and validates options, runs the pipeline, exits.
 
 Only click and the standard library are imported at module level, so registering this command
-in `meshcheck.cli` costs `meshcheck --version` nothing; numpy, the readers and the pipeline are
+in the CLI costs `meshcheck --version` nothing; numpy, the readers and the pipeline are
 imported when `fix` runs, and the engines only inside their child processes. Usage errors — an
 existing OUT without --force, OUT naming the input, a format no writer has — exit 2 before a
 single byte is read or written.
@@ -10,29 +10,20 @@ single byte is read or written.
 from __future__ import annotations
 
 import os
-import re
 import sys
 
 import click
 
-_SIZE = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*([KMGT]i?B?|B)?\s*$", re.IGNORECASE)
-_UNITS = {"": 1, "B": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
-_FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".off": "off"}
-
-
-def _size(ctx: click.Context, param: click.Parameter, value: str) -> int:
-    match = _SIZE.match(str(value))
-    if not match:
-        raise click.BadParameter(f"{value!r} is not a size (e.g. 4GiB, 500M)")
-    return int(float(match.group(1)) * _UNITS[(match.group(2) or "").upper()[:1]])
+from meshcheck.cli import params
+from meshcheck.io.registry import EXTENSIONS, format_for
 
 
 def _format_of(path: str, what: str) -> str:
-    fmt = _FORMATS.get(os.path.splitext(path)[1].lower())
-    if fmt is None:
-        known = ", ".join(_FORMATS)
+    found = format_for(path)
+    if found is None:
+        known = ", ".join(EXTENSIONS)
         raise click.UsageError(f"{what} {path!r}: unknown mesh format (use {known})")
-    return fmt
+    return found.name
 
 
 @click.command()
@@ -42,14 +33,7 @@ def _format_of(path: str, what: str) -> str:
 @click.option("--no-backup", is_flag=True, help="With --in-place: no IN.orig.")
 @click.option("--force", is_flag=True, help="Replace an existing OUT (or IN.orig).")
 @click.option("--dry-run", is_flag=True, help="Report what would be done; write nothing.")
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["text", "json"]),
-    default="text",
-    show_default=True,
-    help="Report format.",
-)
+@params.report_format(["text", "json"])
 @click.option(
     "--close-holes",
     type=click.IntRange(min=1),
@@ -68,12 +52,7 @@ def _format_of(path: str, what: str) -> str:
     help="Remove components with fewer than FACES faces (pymeshlab).",
 )
 @click.option("--keep-largest", is_flag=True, help="Keep only the largest component(s).")
-@click.option(
-    "--weld-tolerance",
-    type=float,
-    metavar="DIST",
-    help="Also merge vertices closer than DIST, an absolute distance (pymeshlab).",
-)
+@params.weld_tolerance("Also merge vertices closer than DIST, an absolute distance (pymeshlab).")
 @click.option(
     "--engine",
     type=click.Choice(["pymeshlab", "manifold"]),
@@ -81,14 +60,8 @@ def _format_of(path: str, what: str) -> str:
     show_default=True,
     help="manifold: finish with manifold3d's own cleanup.",
 )
-@click.option(
-    "--fail-on",
-    type=click.Choice(["error", "warning", "info"]),
-    default="error",
-    show_default=True,
-    help="Lowest severity that may not remain.",
-)
-@click.option("--allow-open", is_flag=True, help="Open surfaces are intended: holes are info.")
+@params.fail_on("error", "Lowest severity that may not remain.")
+@params.allow_open(False)
 @click.option("--keep-partial", is_flag=True, help="Write the improved file even if it fails.")
 @click.option("--verify/--no-verify", default=True, help="manifold3d/pymeshlab second opinions.")
 @click.option(
@@ -101,9 +74,9 @@ def _format_of(path: str, what: str) -> str:
 )
 @click.option(
     "--engine-memory",
+    type=params.ByteSize(),
     default="4GiB",
     show_default=True,
-    callback=_size,
     metavar="SIZE",
     help="Memory limit per engine run.",
 )
@@ -137,8 +110,7 @@ def fix(
         raise click.UsageError("--no-backup only applies to --in-place")
     if not (output or in_place or dry_run):
         raise click.UsageError("say where to write: -o OUT, --in-place, or --dry-run")
-    if weld_tolerance is not None and not weld_tolerance > 0:
-        raise click.BadParameter("must be > 0", param_hint="--weld-tolerance")
+    params.positive_tolerance(weld_tolerance)
     target = input_path if in_place else output
     out_format = _format_of(target, "OUT") if target else in_format
     if in_place and out_format != in_format:
@@ -194,7 +166,7 @@ def fix(
         in_place=in_place,
         backup=not no_backup,
     )
-    from meshcheck.lifetime import exit_status, signal_name, terminate_as_interrupt
+    from meshcheck.batch.lifetime import exit_status, signal_name, terminate_as_interrupt
 
     try:
         with terminate_as_interrupt():

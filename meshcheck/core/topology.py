@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from meshcheck import kernels
+from meshcheck.core import kernels
 
 
 @dataclass(frozen=True)
@@ -130,7 +130,7 @@ def repeated_faces(
     `candidates` (a Topology's `twin_candidates`) limits the search to faces that can have
     a twin; "earlier" follows `file_rank` (each face's position in the file) when given.
     """
-    from meshcheck.weld import row_groups
+    from meshcheck.core.weld import row_groups
 
     if candidates is not None:
         if file_rank is not None:

@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from meshcheck.geometry import Geometry
-from meshcheck.mesh import Mesh
-from meshcheck.topology import Topology
-from meshcheck.weld import Weld
+from meshcheck.core.geometry import Geometry
+from meshcheck.core.mesh import Mesh
+from meshcheck.core.topology import Topology
+from meshcheck.core.weld import Weld
 
 STAT_NAMES = (
     "vertices",
@@ -64,7 +64,7 @@ def compute(
 ) -> dict[str, Any]:
     """Assemble the stats dict in STAT_NAMES order (`vertices_used`: welded, by any face).
 
-    For a polygon mesh (`meshcheck.polygons`) the topology holds virtual vertices from
+    For a polygon mesh (`meshcheck.core.polygons`) the topology holds virtual vertices from
     `n_real` on: edges to them are not edges of the file, `degree` is the real vertices'
     degree, and `polygons` the polygon count."""
     file_used = np.zeros(mesh.vertices.shape[0], dtype=bool)

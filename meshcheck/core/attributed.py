@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from meshcheck.weld import exact_groups
+from meshcheck.core.weld import exact_groups
 
 
 @dataclass(frozen=True)
@@ -116,16 +116,99 @@ class MeshState:
 
 def degenerate_mask(topo_faces: np.ndarray) -> np.ndarray:
     """Faces that repeat a vertex (in position-welded ids): the check's own rule."""
-    from meshcheck.topology import degenerate_mask as check_rule
+    from meshcheck.core.topology import degenerate_mask as check_rule
 
     return check_rule(topo_faces)
 
 
 def duplicate_mask(topo_faces: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     """Among `candidates` (bool), faces whose vertex set repeats an earlier candidate's."""
-    from meshcheck.topology import repeated_faces
+    from meshcheck.core.topology import repeated_faces
 
     out = np.zeros(topo_faces.shape[0], dtype=bool)
     ids = np.flatnonzero(candidates)
     out[ids[repeated_faces(topo_faces[ids])]] = True
     return out
+
+
+def with_changes(state: MeshState, **changes) -> MeshState:
+    from dataclasses import replace
+
+    extras = changes.pop("extras", {})
+    return replace(state, extras=replace(state.extras, **extras), **changes)
+
+
+def polygon_records(state: MeshState) -> tuple[np.ndarray, np.ndarray, int]:
+    """Records to write: (sizes, flat corner positions into `faces.reshape(-1)`, rejoined).
+
+    Corner position 3f+k is corner k of face f, so the same index reads vertex ids and every
+    per-corner attribute. Records are ordered by their first face."""
+    n = state.n_faces
+    flipped = state.per_face["flipped"]
+    sizes_in = state.extras.polygon_sizes
+    n_poly = sizes_in.size
+    poly = state.per_face["polygon"]
+    valid = (poly >= 0) & (poly < n_poly)
+    poly = np.where(valid, poly, n_poly)  # n_poly: "no polygon"
+    need = np.append(sizes_in - 2, 0)[poly]
+    # positions of the corners in the unflipped frame: the order the input's fan wrote them
+    col = np.where(flipped[:, None], np.array([0, 2, 1]), np.array([0, 1, 2]))
+    pos = 3 * np.arange(n, dtype=np.int64)[:, None] + col
+    unflipped = state.faces.reshape(-1)[pos]
+
+    order = np.lexsort((state.per_face["fan"], poly))
+    p_s = poly[order]
+    counts = np.bincount(p_s, minlength=n_poly + 1)
+    rank = np.arange(n, dtype=np.int64) - (np.cumsum(counts) - counts)[p_s]
+    good = (
+        (need[order] >= 2) & (counts[p_s] == need[order]) & (state.per_face["fan"][order] == rank)
+    )
+    bad = np.zeros(n_poly + 1, dtype=bool)
+    np.logical_or.at(bad, p_s, ~good)
+    flip_count = np.bincount(p_s, weights=flipped[order], minlength=n_poly + 1)
+    bad |= (flip_count != 0) & (flip_count != counts)
+    u_s = unflipped[order]
+    same = p_s[1:] == p_s[:-1]
+    broken = same & ((u_s[1:, 1] != u_s[:-1, 2]) | (u_s[1:, 0] != u_s[:-1, 0]))
+    bad[p_s[1:][broken]] = True
+    bad[n_poly] = True
+    joined = ~bad[p_s]
+
+    lone_ids = np.sort(order[~joined])
+    j_faces = order[joined]
+    j_poly = p_s[joined]
+    j_first = rank[joined] == 0
+    # a joined polygon: its first face gives corners 0, 1, 2, every later face its corner 2
+    per_face_take = np.where(j_first, 3, 1)
+    j_corner = np.repeat(pos[j_faces], per_face_take, axis=0)
+    within_face = np.arange(j_corner.shape[0]) - np.repeat(
+        np.cumsum(per_face_take) - per_face_take, per_face_take
+    )
+    column = np.where(np.repeat(j_first, per_face_take), within_face, 2)
+    j_flat = j_corner[np.arange(j_corner.shape[0]), column]
+    poly_ids, j_sizes = np.unique(j_poly, return_counts=True)
+    j_sizes = j_sizes + 2
+    j_start = np.cumsum(j_sizes) - j_sizes
+    # a flipped polygon is the reversed cycle from the same first corner
+    within = np.arange(j_flat.size) - np.repeat(j_start, j_sizes)
+    size_rep = np.repeat(j_sizes, j_sizes)
+    j_flip = np.repeat(flipped[j_faces[j_first]], j_sizes)
+    reverse = (size_rep - within) % size_rep
+    j_flat = j_flat[np.repeat(j_start, j_sizes) + np.where(j_flip, reverse, within)]
+    j_key = np.full(n_poly + 1, n, dtype=np.int64)
+    np.minimum.at(j_key, j_poly, j_faces)
+
+    sizes = np.concatenate([np.full(lone_ids.size, 3, dtype=np.int64), j_sizes])
+    keys = np.concatenate([lone_ids, j_key[poly_ids]])
+    lone_start = 3 * np.arange(lone_ids.size, dtype=np.int64)
+    rec_start = np.concatenate([lone_start, 3 * lone_ids.size + j_start])
+    corners = np.concatenate([(3 * lone_ids[:, None] + np.arange(3)).reshape(-1), j_flat])
+    rec_order = np.argsort(keys, kind="stable")
+    sizes = sizes[rec_order]
+    offsets = np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    flat = corners[np.repeat(rec_start[rec_order], sizes) + offsets]
+    return sizes, flat.astype(np.int64), int(poly_ids.size)
+
+
+def record_of_corner(sizes: np.ndarray) -> np.ndarray:
+    return np.repeat(np.arange(sizes.size), sizes)

@@ -1,0 +1,139 @@
+"""The records every layer shares: severities, findings, a file's report, read errors, exit codes.
+
+Kept free of numpy (and of everything but the standard library) so the catalogue commands
+(`rules`, `explain`, `--version`) start fast and formatters need nothing of the analysis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any
+
+
+class Severity(IntEnum):
+    """Finding severities, ordered so that `>=` means "at least as bad"."""
+
+    INFO = 1
+    WARNING = 2
+    ERROR = 3
+
+    @classmethod
+    def parse(cls, text: str) -> Severity:
+        return cls[text.upper()]
+
+    @property
+    def label(self) -> str:
+        return self.name.lower()
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """What a check's `run` yields: how many, in words, and which elements."""
+
+    count: int
+    message: str
+    sample: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
+class Finding:
+    """A diagnostic with its check's identity and the severity the policy gave it."""
+
+    code: str
+    name: str
+    severity: Severity
+    message: str
+    count: int
+    sample: tuple[int, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "code": self.code,
+            "name": self.name,
+            "severity": self.severity.label,
+            "message": self.message,
+            "count": self.count,
+            "sample": list(self.sample),
+        }
+
+
+@dataclass(frozen=True)
+class FileReport:
+    """Everything known about one file, ready for any formatter."""
+
+    path: str
+    status: str  # "ok" (read and analysed) or "error" (could not be)
+    format: str | None
+    stats: dict[str, Any] | None
+    findings: tuple[Finding, ...]
+    error: dict[str, str] | None = None
+    source: dict[str, Any] | None = None
+    timings: dict[str, float] | None = None
+    verdict: str = ""
+    baselined_error: bool = False  # an unreadable file already recorded in the baseline
+
+    @classmethod
+    def from_dict(cls, record: dict[str, Any]) -> FileReport:
+        """Rebuild a report from its JSON record (the cache stores these)."""
+        findings = tuple(
+            Finding(
+                f["code"],
+                f["name"],
+                Severity.parse(f["severity"]),
+                f["message"],
+                int(f["count"]),
+                tuple(int(i) for i in f["sample"]),
+            )
+            for f in record["findings"]
+        )
+        return cls(
+            path=record["path"],
+            status=record["status"],
+            format=record["format"],
+            stats=record["stats"],
+            findings=findings,
+            error=record["error"],
+            source=record["source"],
+            verdict=record["verdict"],
+        )
+
+    def worst(self) -> Severity | None:
+        if self.status == "error":
+            return None if self.baselined_error else Severity.ERROR
+        return max((f.severity for f in self.findings), default=None)
+
+    def fails(self, threshold: Severity) -> bool:
+        worst = self.worst()
+        return worst is not None and worst >= threshold
+
+    def to_dict(self) -> dict[str, Any]:
+        record: dict[str, Any] = {
+            "path": self.path,
+            "status": self.status,
+            "format": self.format,
+            "verdict": self.verdict,
+            "stats": self.stats,
+            "findings": [f.to_dict() for f in self.findings],
+            "error": self.error,
+            "source": self.source,
+        }
+        if self.timings is not None:
+            record["timings"] = self.timings
+        return record
+
+
+class MeshReadError(Exception):
+    """A file that cannot be read or analysed; `code` is an MC0xx catalogue code."""
+
+    def __init__(self, code: str, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+        self.message = message
+
+
+class ExitCode(IntEnum):
+    OK = 0  # nothing at or above --fail-on
+    FINDINGS = 1  # such findings, or a file that could not be read
+    USAGE = 2  # bad option, missing path, bad config
+    INTERNAL = 3  # a bug in meshcheck
