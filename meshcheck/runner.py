@@ -32,10 +32,8 @@ class _Clock:
 
 
 def severity_for(check: Check, options: CheckOptions) -> Severity:
-    """The policy: the check's default, changed only by options that say so."""
-    if check.code == "MC101" and options.allow_open:
-        return Severity.INFO
-    return check.severity
+    """The policy: the check's default, changed only by its own rule (see `Check.severity_rule`)."""
+    return check.severity_under(options)
 
 
 def error_report(

@@ -40,6 +40,14 @@ class Check:
     options: tuple[str, ...]
     fixable: str  # which `meshcheck fix` step repairs it, or "" when none does
     run: Callable[[Context], Iterator[Diagnostic]] | None  # None: raised by a reader/runner
+    #: the check's own severity rule (e.g. MC101 under --allow-open); None: always `severity`
+    severity_rule: Callable[[CheckOptions], str] | None = None
+
+    def severity_under(self, options: CheckOptions) -> Severity:
+        """The severity this check's findings get under `options`."""
+        if self.severity_rule is None:
+            return self.severity
+        return Severity.parse(self.severity_rule(options))
 
     @classmethod
     def from_module(cls, module: ModuleType) -> Check:
@@ -52,6 +60,7 @@ class Check:
             options=tuple(getattr(module, "OPTIONS", ())),
             fixable=getattr(module, "FIXABLE", ""),
             run=getattr(module, "run", None),
+            severity_rule=getattr(module, "severity", None),
         )
 
     def sections(self) -> dict[str, str]:

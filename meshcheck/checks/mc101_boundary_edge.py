@@ -26,6 +26,7 @@ from collections.abc import Iterator
 
 from meshcheck.checks.base import Context, plural
 from meshcheck.model import Diagnostic
+from meshcheck.options import CheckOptions
 
 CODE = "MC101"
 NAME = "boundary-edge"
@@ -33,6 +34,11 @@ SEVERITY = "error"
 SUMMARY = "Edges used by one face only: the surface has holes."
 OPTIONS = ("allow-open",)
 FIXABLE = "close-holes"
+
+
+def severity(options: CheckOptions) -> str:
+    """Holes are intended on an open surface (`--allow-open`): then they are info."""
+    return "info" if options.allow_open else SEVERITY
 
 
 def run(ctx: Context) -> Iterator[Diagnostic]:

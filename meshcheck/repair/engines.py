@@ -222,63 +222,14 @@ def _pymeshlab_op(
         }
         filters.append({"filter": filter_name, "params": shown, "result": out or {}})
 
+    from meshcheck.repair.table import BY_NAME
+
     if before["faces_number"] == 0:
         return "the mesh has no faces"
-    if name == "weld-tolerance":
-        value = getattr(pymeshlab, "PureValue", None) or pymeshlab.AbsoluteValue
-        call("meshing_merge_close_vertices", threshold=value(float(params["distance"])))
-    elif name == "repair-non-manifold":
-        if params["method"] == "split":
-            call("meshing_repair_non_manifold_edges", method="Split Vertices")
-            call("meshing_repair_non_manifold_vertices", vertdispratio=0.0)
-        else:
-            call("meshing_repair_non_manifold_edges", method="Remove Faces")
-            call("compute_selection_by_non_manifold_per_vertex")
-            call("meshing_remove_selected_vertices")
-            call("meshing_remove_unreferenced_vertices")
-    elif name == "remove-small-components":
-        call(
-            "meshing_remove_connected_component_by_face_number",
-            mincomponentsize=int(params["faces"]),
-            removeunref=True,
-        )
-    elif name == "keep-largest":
-        import numpy as np
-
-        from meshcheck.core.topology import build
-
-        faces = np.asarray(ms.current_mesh().face_matrix(), dtype=np.int64)
-        largest = int(build(faces, ms.current_mesh().vertex_number()).comp_faces.max())
-        call(
-            "meshing_remove_connected_component_by_face_number",
-            mincomponentsize=largest,
-            removeunref=True,
-        )
-    elif name == "close-holes":
-        if before["non_two_manifold_edges"] or before["non_two_manifold_vertices"]:
-            return (
-                f"the mesh has {before['non_two_manifold_edges']} non-manifold edges and "
-                f"{before['non_two_manifold_vertices']} non-manifold vertices: pymeshlab's hole "
-                "closing needs a manifold mesh (add --repair-non-manifold)"
-            )
-        if before["boundary_edges"] == 0:
-            return "no holes"
-        if before["number_holes"] > params["max_holes"]:
-            return (
-                f"{before['number_holes']} holes (more than {params['max_holes']}): "
-                "probably loose triangles, not holes; not closed"
-            )
-        call(
-            "meshing_close_holes",
-            maxholesize=int(params["max_edges"]) + 1,  # pymeshlab closes holes *smaller* than
-            selected=False,
-            newfaceselected=False,
-            selfintersection=True,
-            refinehole=False,
-        )
-    else:
+    step = BY_NAME.get(name)
+    if step is None or step.apply is None:
         raise ValueError(f"unknown pymeshlab step {name!r}")
-    return None
+    return step.apply(call, ms, pymeshlab, params, before)
 
 
 def manifold_job(payload: dict[str, Any]) -> dict[str, Any]:

@@ -166,57 +166,52 @@ def run_fix(request: FixRequest) -> FixReport:
 
 
 def repair(state: Any, options: FixOptions, steps: list[StepRecord]) -> tuple[Any, str | None]:
-    """Run the steps in order, appending their records; return the state and a blocking reason."""
+    """Run the table's steps in order, appending their records; return the state and the reason
+    engine steps were blocked, if any. Consecutive pymeshlab steps share one engine run."""
+    from meshcheck.repair.table import STEPS, Progress
+
+    progress = Progress(records=steps)
+    pending: list[tuple[str, dict[str, Any]]] = []
+    for step in STEPS:
+        params = step.params(options)
+        if params is None:
+            continue
+        if step.engine == "pymeshlab":
+            pending.append((step.name, params))
+            continue
+        state = _engine_group(state, pending, options, progress)
+        pending = []
+        assert step.run is not None
+        state = step.run(state, options, progress)
+    state = _engine_group(state, pending, options, progress)
+    return state, progress.blocked
+
+
+def _engine_group(state: Any, ops: list, options: FixOptions, progress: Any) -> Any:
+    """Consecutive pymeshlab steps in one engine run; after orientation, orient again."""
     from meshcheck.repair import steps as s
 
-    state, record = s.weld(state)
-    steps.append(record)
-    if options.weld_tolerance:
-        state = _pymeshlab(
-            state, [("weld-tolerance", {"distance": options.weld_tolerance})], options, steps
-        )
-    for step in (s.remove_duplicate_faces, s.remove_degenerate_faces, s.remove_unreferenced):
-        state, record = step(state)
-        steps.append(record)
-    state, record, non_orientable = s.orient(state)
-    steps.append(record)
-    blocked = None
-    if non_orientable:
-        blocked = (
-            f"{non_orientable} component{'s are' if non_orientable > 1 else ' is'} "
-            "non-orientable (one-sided, like a Möbius strip or a Klein bottle): no winding "
-            "makes it consistent, so it cannot be oriented"
-        )
-    ops: list[tuple[str, dict[str, Any]]] = []
-    if options.repair_non_manifold:
-        ops.append(("repair-non-manifold", {"method": options.repair_non_manifold}))
-    if options.remove_small_components:
-        ops.append(("remove-small-components", {"faces": options.remove_small_components}))
-    if options.keep_largest:
-        ops.append(("keep-largest", {}))
-    if options.close_holes is not None:
-        ops.append(("close-holes", {"max_edges": options.close_holes, "max_holes": s.MAX_HOLES}))
-    if ops and blocked:
+    if not ops:
+        return state
+    if progress.blocked:
         for name, _ in ops:
-            steps.append(StepRecord(name, "pymeshlab", "skipped", "the mesh cannot be oriented"))
-    elif ops:
-        state = _pymeshlab(state, ops, options, steps)
-        if state.n_faces:
-            again, record, spoiled = s.orient(state, again=True)
-            if record.status != "no change":
-                state = again
-                steps.append(record)
-            if spoiled:
-                blocked = (
-                    f"the engine steps left {spoiled} non-orientable component"
-                    f"{'s' if spoiled > 1 else ''} (one-sided): no winding makes "
-                    f"{'them' if spoiled > 1 else 'it'} consistent"
-                )
-    state, record = s.outward(state)
-    steps.append(record)
-    if options.engine == "manifold":
-        state = _manifold(state, options, steps)
-    return state, blocked
+            progress.records.append(
+                StepRecord(name, "pymeshlab", "skipped", "the mesh cannot be oriented")
+            )
+        return state
+    state = _pymeshlab(state, ops, options, progress.records)
+    if progress.oriented and state.n_faces:
+        again, record, spoiled = s.orient(state, again=True)
+        if record.status != "no change":
+            state = again
+            progress.records.append(record)
+        if spoiled:
+            progress.blocked = (
+                f"the engine steps left {spoiled} non-orientable component"
+                f"{'s' if spoiled > 1 else ''} (one-sided): no winding makes "
+                f"{'them' if spoiled > 1 else 'it'} consistent"
+            )
+    return state
 
 
 def _pymeshlab(state: Any, ops: list, options: FixOptions, steps: list[StepRecord]) -> Any:
@@ -241,6 +236,7 @@ def _pymeshlab(state: Any, ops: list, options: FixOptions, steps: list[StepRecor
 
 def _pymeshlab_record(name, params, record, split: bool, n_copies: int) -> StepRecord:
     from meshcheck.repair.steps import SPLIT_OFFSET, pymeshlab_changes
+    from meshcheck.repair.table import BY_NAME
 
     filters = [f["filter"] for f in record["filters"]]
     details = {"filters": record["filters"]}
@@ -249,47 +245,15 @@ def _pymeshlab_record(name, params, record, split: bool, n_copies: int) -> StepR
     changes = pymeshlab_changes(record)
     b, a = record["before"], record["after"]
     engine = "pymeshlab"
-    parts = []
-    if name == "close-holes":
-        # the filter's own "closed_holes" counts attempts; the measures say what happened
-        closed = b["number_holes"] - a["number_holes"]
-        added = a["faces_number"] - b["faces_number"]
-        changes.update(holes_closed=closed, faces_added=added)
-        said = (
-            f"closed {closed} of {b['number_holes']} holes (holes of up to {params['max_edges']} "
-            f"boundary edges are tried; a patch that would cut the surface is refused), "
-            f"{added} faces added, boundary edges {b['boundary_edges']} → {a['boundary_edges']}; "
-            f"{a['number_holes']} holes remain"
-        )
-        if closed <= 0 and added > 0:
-            said += " (the faces added patched part of a hole but closed none)"
-        parts.append(said)
-    elif name == "repair-non-manifold":
+    describe = BY_NAME[name].describe
+    assert describe is not None
+    parts = describe(params, b, a, changes)
+    if name == "repair-non-manifold" and params["method"] == "split" and split:
+        engine = "pymeshlab + meshcheck"
+        changes["vertex_copies"] = n_copies
         parts.append(
-            f"non-manifold edges {b['non_two_manifold_edges']} → {a['non_two_manifold_edges']}, "
-            f"non-manifold vertices {b['non_two_manifold_vertices']} → "
-            f"{a['non_two_manifold_vertices']}, faces {b['faces_number']} → {a['faces_number']}"
-        )
-        if params["method"] == "split" and split:
-            engine = "pymeshlab + meshcheck"
-            changes["vertex_copies"] = n_copies
-            parts.append(
-                f"{n_copies} split vertex copies moved {100 * SPLIT_OFFSET:g} % of the way to "
-                "their own fan's centre (meshcheck), so an exact weld cannot join them again"
-            )
-    elif name in ("remove-small-components", "keep-largest"):
-        removed = b["faces_number"] - a["faces_number"]
-        changes["faces_removed"] = removed
-        parts.append(
-            f"components {b['connected_components_number']} → "
-            f"{a['connected_components_number']}; {removed} faces removed"
-        )
-    elif name == "weld-tolerance":
-        merged = b["vertices_number"] - a["vertices_number"]
-        changes["vertices_merged"] = merged
-        parts.append(
-            f"merged {merged} vertices closer than {params['distance']:g} (absolute distance); "
-            f"boundary edges {b['boundary_edges']} → {a['boundary_edges']}"
+            f"{n_copies} split vertex copies moved {100 * SPLIT_OFFSET:g} % of the way to "
+            "their own fan's centre (meshcheck), so an exact weld cannot join them again"
         )
     status = "applied" if changes and any(v for v in changes.values()) else "no change"
     if b == a:
@@ -298,7 +262,7 @@ def _pymeshlab_record(name, params, record, split: bool, n_copies: int) -> StepR
     return StepRecord(name, engine, status, message, changes, details)
 
 
-def _manifold(state: Any, options: FixOptions, steps: list[StepRecord]) -> Any:
+def manifold_cleanup(state: Any, options: FixOptions, steps: list[StepRecord]) -> Any:
     import numpy as np
 
     from meshcheck.repair import engines

@@ -11,6 +11,8 @@ import pytest
 
 from tests.conftest import FIXTURES, ROOT
 
+pytestmark = pytest.mark.slow
+
 
 def _git(*args: str, cwd) -> str:
     return subprocess.run(

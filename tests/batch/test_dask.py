@@ -22,6 +22,8 @@ from click.testing import CliRunner
 from meshcheck.cli import main
 from tests.conftest import FIXTURES
 
+pytestmark = pytest.mark.slow
+
 pytest.importorskip("distributed")
 
 TETRAHEDRON = str(FIXTURES / "tetrahedron.stl")

@@ -233,7 +233,7 @@ def sleep_forever(payload: dict) -> None:
     ],
 )
 def test_engine_failure_is_a_record_and_leaves_no_file(tmp_path, monkeypatch, job, code, words):
-    monkeypatch.setattr(engines, "PYMESHLAB_JOB", f"tests.test_repair:{job}")
+    monkeypatch.setattr(engines, "PYMESHLAB_JOB", f"tests.repair.test_repair:{job}")
     out = tmp_path / "fixed.obj"
     status, report = run(
         str(REPAIR / "open_box.obj"), "-o", str(out), "--close-holes", "4", "--engine-timeout", "2"

@@ -14,7 +14,8 @@ from hypothesis import HealthCheck, given, settings
 
 from meshcheck import check_file
 from meshcheck.core import geometry, kernels, topology, weld
-from tests.test_property import damaged_surface, torus
+from tests.conftest import FIXTURES
+from tests.core.test_property import damaged_surface, torus
 
 pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
 
@@ -99,11 +100,8 @@ def test_face_measures_are_identical(monkeypatch) -> None:
 
 
 def test_every_fixture_report_is_identical(monkeypatch) -> None:
-    from pathlib import Path
 
-    fixtures = sorted(
-        p for p in (Path(__file__).parent.parent / "fixtures").iterdir() if p.is_file()
-    )
+    fixtures = sorted(p for p in FIXTURES.iterdir() if p.is_file())
     meshes = [p for p in fixtures if p.suffix.lower() in {".stl", ".obj", ".ply", ".off"}]
     assert len(meshes) >= 30
     for path in meshes:
