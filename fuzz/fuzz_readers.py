@@ -25,6 +25,8 @@ import warnings
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+# the registry's names, written out: meshcheck is imported only under instrumentation
+# (tests/io/test_registry.py holds this list to `meshcheck.io.registry.NAMES`)
 FORMATS = ("stl", "obj", "ply", "off")
 
 
@@ -90,13 +92,10 @@ def main() -> None:
         import numpy as np
 
         import meshcheck
-        from meshcheck.io.obj import read_obj
-        from meshcheck.io.off import read_off
-        from meshcheck.io.ply import read_ply
-        from meshcheck.io.stl import read_stl
+        from meshcheck.io.registry import FORMATS as REGISTERED
         from meshcheck.model import MeshReadError
 
-    readers = {"stl": read_stl, "obj": read_obj, "ply": read_ply, "off": read_off}
+    readers = {f.name: f.read for f in REGISTERED}
     warnings.simplefilter("error")  # a RuntimeWarning is a bug, as under pytest
     scratch = tempfile.mkdtemp(prefix="meshcheck-fuzz-")
 

@@ -13,12 +13,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from meshcheck.io.registry import EXTENSIONS as MESH_SUFFIXES  # noqa: E402
 from meshcheck.options import CheckOptions  # noqa: E402
 from meshcheck.report import summarize  # noqa: E402
 from meshcheck.report.json_report import document  # noqa: E402
 from meshcheck.runner import check_path  # noqa: E402
-
-MESH_SUFFIXES = {".stl", ".obj", ".ply", ".off"}
 
 
 def golden_for(path: Path, root: Path) -> dict:

@@ -7,8 +7,28 @@ A formatter receives the reports, the options and a summary and returns the text
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, Protocol
+
+if TYPE_CHECKING:
+    from meshcheck.model import FileReport, Severity
+    from meshcheck.options import CheckOptions
+
+
+class Formatter(Protocol):
+    """A report format: finished reports in, the whole text to write out (it computes nothing)."""
+
+    def __call__(
+        self,
+        reports: Sequence[FileReport],
+        options: CheckOptions,
+        summary: dict[str, Any],
+        *,
+        color: bool = False,
+        quiet: bool = False,
+        configs: Sequence[str] = (),
+    ) -> str: ...
+
 
 FORMATTERS: dict[str, tuple[str, str]] = {
     "text": ("meshcheck.report.text", "render"),
@@ -21,12 +41,14 @@ FORMATTERS: dict[str, tuple[str, str]] = {
 }
 
 
-def formatter(name: str) -> Callable[..., str]:
+def formatter(name: str) -> Formatter:
+    """The render function of `--format name` (its module is imported now)."""
     module, function = FORMATTERS[name]
-    return getattr(importlib.import_module(module), function)
+    render: Formatter = getattr(importlib.import_module(module), function)
+    return render
 
 
-def summarize(reports: Sequence[Any], fail_on: Any) -> dict[str, Any]:
+def summarize(reports: Sequence[FileReport], fail_on: Severity) -> dict[str, Any]:
     """Counts over files and findings (the JSON `summary`, the text's last line)."""
     by_code: dict[str, int] = {}
     by_severity = {"error": 0, "warning": 0, "info": 0}

@@ -25,6 +25,7 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
+from meshcheck.report.shared import sample_suffix, summary_sentence
 from meshcheck.report.text import printable
 
 COMMANDS = {"error": "error", "warning": "warning", "info": "notice"}
@@ -43,19 +44,8 @@ def command(kind: str, message: str, **properties: str) -> str:
     return f"::{kind}{' ' + props if props else ''}::{escape_data(message)}"
 
 
-def _sample(sample: Sequence[int]) -> str:
-    return f" [{', '.join(str(i) for i in sample)}]" if sample else ""
-
-
 def _summary(summary: dict[str, Any], options: Any) -> str:
-    n = summary["files"]
-    sev = summary["findings_by_severity"]
-    return (
-        f"{n} file{'s' if n != 1 else ''}: {summary['clean']} clean, "
-        f"{summary['analysed'] - summary['clean']} with findings, {summary['errors']} unreadable; "
-        f"{sev['error']} errors, {sev['warning']} warnings, {sev['info']} info; "
-        f"{summary['failing']} failing at --fail-on {options.fail_on}"
-    )
+    return summary_sentence(summary, options.fail_on)
 
 
 def render(
@@ -80,7 +70,7 @@ def render(
         for f in report.findings:
             if quiet and f.severity < threshold:
                 continue
-            message = printable(f.message) + _sample(f.sample)
+            message = printable(f.message) + sample_suffix(f.sample)
             kind = COMMANDS[f.severity.label]
             lines.append(command(kind, message, file=file, title=f"{f.code} {f.name}"))
     return "\n".join(lines) + "\n"

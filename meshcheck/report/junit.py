@@ -22,6 +22,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from typing import Any
 
+from meshcheck.report.shared import sample_suffix
 from meshcheck.report.text import printable
 
 CLASSNAME = "meshcheck"
@@ -33,12 +34,8 @@ def xml_text(text: str) -> str:
     return safe.replace("\ufffe", "\\ufffe").replace("\uffff", "\\uffff")
 
 
-def _sample(sample: Sequence[int]) -> str:
-    return f" [{', '.join(str(i) for i in sample)}]" if sample else ""
-
-
 def _finding_line(f: Any) -> str:
-    return f"{f.severity.label} {f.code} {f.name}: {xml_text(f.message)}{_sample(f.sample)}"
+    return f"{f.severity.label} {f.code} {f.name}: {xml_text(f.message)}{sample_suffix(f.sample)}"
 
 
 def _testcase(report: Any, threshold: Any) -> tuple[ET.Element, bool, bool]:

@@ -34,6 +34,7 @@ from typing import Any
 from urllib.parse import quote
 
 from meshcheck._version import __version__
+from meshcheck.report.shared import sample_suffix
 
 SARIF_SCHEMA = (
     "https://docs.oasis-open.org/sarif/sarif/v2.1.0/errata01/os/schemas/sarif-schema-2.1.0.json"
@@ -87,10 +88,6 @@ def artifact_location(path: str, cwd: str | None = None) -> dict[str, str]:
     return {"uri": PurePath(absolute).as_uri()}
 
 
-def _sample(sample: Sequence[int]) -> str:
-    return f" [{', '.join(str(i) for i in sample)}]" if sample else ""
-
-
 def _result(
     code: str, rule_index: dict[str, int], level: str, text: str, location: dict[str, str]
 ) -> dict[str, Any]:
@@ -128,7 +125,7 @@ def document(
             text = f"unreadable: {report.error['message']}"
             results.append(_result(report.error["code"], rule_index, "error", text, location))
         for f in report.findings:
-            text = f.message + _sample(f.sample)
+            text = f.message + sample_suffix(f.sample)
             result = _result(f.code, rule_index, LEVELS[f.severity.label], text, location)
             result["properties"] = {"count": f.count, "sample": list(f.sample)}
             results.append(result)

@@ -142,16 +142,6 @@ def _summary_table(reports: Sequence[Any], summary: dict[str, Any]) -> list[str]
 
 
 def _summary_line(summary: dict[str, Any], options: Any) -> str:
-    n = summary["files"]
-    sev = summary["findings_by_severity"]
-    defective = summary["analysed"] - summary["clean"]
-    known = (
-        f"; {summary['baselined']} known findings suppressed by the baseline"
-        if summary.get("baselined")
-        else ""
-    )
-    return (
-        f"{n} file{'s' if n != 1 else ''}: {summary['clean']} clean, {defective} with findings, "
-        f"{summary['errors']} unreadable; {sev['error']} errors, {sev['warning']} warnings, "
-        f"{sev['info']} info; {summary['failing']} failing at --fail-on {options.fail_on}" + known
-    )
+    from meshcheck.report.shared import summary_sentence
+
+    return summary_sentence(summary, options.fail_on)

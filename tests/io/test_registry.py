@@ -60,3 +60,13 @@ def test_report_schema_format_enum_is_the_registrys() -> None:
 
     walk(schema)
     assert found and all(enum == [*NAMES, None] for enum in found)
+
+
+def test_fuzz_harness_covers_every_registered_format() -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("fuzz_readers", ROOT / "fuzz" / "fuzz_readers.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert tuple(module.FORMATS) == NAMES

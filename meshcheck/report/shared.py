@@ -1,0 +1,28 @@
+"""What several formatters write the same way: a finding's sample, the run's summary sentence."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+
+def sample_suffix(sample: Sequence[int]) -> str:
+    """ " [3, 17, 42]" after a message (element ids in the file's own numbering), or ""."""
+    return f" [{', '.join(str(i) for i in sample)}]" if sample else ""
+
+
+def summary_sentence(summary: dict[str, Any], fail_on: str) -> str:
+    """The run in one sentence (text's last line, GitHub's notice)."""
+    n = summary["files"]
+    sev = summary["findings_by_severity"]
+    defective = summary["analysed"] - summary["clean"]
+    known = (
+        f"; {summary['baselined']} known findings suppressed by the baseline"
+        if summary.get("baselined")
+        else ""
+    )
+    return (
+        f"{n} file{'s' if n != 1 else ''}: {summary['clean']} clean, {defective} with findings, "
+        f"{summary['errors']} unreadable; {sev['error']} errors, {sev['warning']} warnings, "
+        f"{sev['info']} info; {summary['failing']} failing at --fail-on {fail_on}" + known
+    )
