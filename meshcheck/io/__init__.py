@@ -15,7 +15,7 @@ import stat
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from meshcheck.io.registry import EXTENSIONS, format_for
+from meshcheck.io.registry import EXTENSIONS, FORMATS, Format, format_for
 from meshcheck.model import MeshReadError
 
 if TYPE_CHECKING:
@@ -129,17 +129,25 @@ def sniff_misnamed(path: str, data: bytes) -> tuple[str, str] | None:
         kind = "a ZIP archive (a 3MF print job?)", ", not a mesh format meshcheck reads yet"
     elif head.startswith(b"glTF"):
         kind = "a binary glTF (GLB) file", ", not a mesh format meshcheck reads yet"
-    elif ext != ".ply" and re.match(rb"ply[ \t]*[\r\n]", head):
-        kind = "a PLY file", ": rename it .ply"
-    elif ext not in (".off",) and re.match(rb"(ST)?C?N?4?n?OFF[ \t\r\n]", head):
-        kind = "an OFF file", ": rename it .off"
     else:
-        return None
+        named = _signature_of(head)
+        if named is None or ext in named.extensions:
+            return None
+        article = "an" if named.name[0] in "aeiou" else "a"
+        kind = f"{article} {named.name.upper()} file", f": rename it {named.extensions[0]}"
     if ext == ".stl" and len(data) >= 84:
         declared = int.from_bytes(data[80:84], "little")
         if 84 + 50 * declared == len(data):
             return None
     return kind
+
+
+def _signature_of(head: bytes) -> Format | None:
+    """The registered format whose signature the first bytes carry, if any."""
+    for candidate in FORMATS:
+        if candidate.magic is not None and re.match(candidate.magic, head):
+            return candidate
+    return None
 
 
 def refuse_faces(count: int, max_faces: int | None, what: str = "faces") -> None:

@@ -27,6 +27,9 @@ class Format:
     title: str  # for messages: "binary or ASCII STL"
     reader: str  # the read function's name in the module
     polygons: bool  # whether the format holds polygons (STL holds triangles only)
+    #: a regular expression the file's first bytes match unambiguously (None: no signature);
+    #: a file with this signature under another format's extension is reported as misnamed
+    magic: bytes | None = None
 
     @property
     def module(self) -> ModuleType:
@@ -48,8 +51,15 @@ class Format:
 FORMATS: tuple[Format, ...] = (
     Format("stl", (".stl",), "binary or ASCII STL", "read_stl", polygons=False),
     Format("obj", (".obj",), "Wavefront OBJ", "read_obj", polygons=True),
-    Format("ply", (".ply",), "PLY (ASCII or binary)", "read_ply", polygons=True),
-    Format("off", (".off",), "OFF (and COFF/NOFF/STOFF)", "read_off", polygons=True),
+    Format("ply", (".ply",), "PLY (ASCII or binary)", "read_ply", True, rb"ply[ \t]*[\r\n]"),
+    Format(
+        "off",
+        (".off",),
+        "OFF (and COFF/NOFF/STOFF)",
+        "read_off",
+        True,
+        rb"(ST)?C?N?4?n?OFF[ \t\r\n]",
+    ),
 )
 
 BY_NAME: dict[str, Format] = {f.name: f for f in FORMATS}

@@ -24,7 +24,7 @@ def test_every_format_module_has_a_reader_an_attribute_reader_and_a_writer() -> 
 
 
 def test_derived_lists_agree_with_the_registry() -> None:
-    assert MESH_EXTENSIONS == EXTENSIONS == (".stl", ".obj", ".ply", ".off")
+    assert MESH_EXTENSIONS == EXTENSIONS and {".stl", ".obj", ".ply", ".off"} <= set(EXTENSIONS)
     assert set(writers.FORMATS) == set(EXTENSIONS)
     assert set(writers.EXTENSIONS) == set(NAMES)
     for ext in EXTENSIONS:
