@@ -6,8 +6,8 @@ Each tool turns its output into the same small vocabulary of answers — `closed
 them against the construction. A tool that exits badly or prints nothing readable raises
 `ToolFailed`; the harness records that and moves on.
 
-meshcheck's JSON report is still being designed, so its reader looks for the facts under the
-names it is likely to use (see `_ALIASES`) instead of assuming one schema.
+Facts are looked up by the names in `_ALIASES` (meshcheck's `meshcheck/report/v1` stat name
+first, then the spellings other tools print), so one lookup serves every tool's JSON.
 """
 
 from __future__ import annotations
