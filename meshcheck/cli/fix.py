@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import os
 import sys
+from dataclasses import dataclass
+from typing import Any
 
 import click
 
@@ -80,106 +82,142 @@ def _format_of(path: str, what: str) -> str:
     metavar="SIZE",
     help="Memory limit per engine run.",
 )
-def fix(
-    input_path: str,
-    output: str | None,
-    in_place: bool,
-    no_backup: bool,
-    force: bool,
-    dry_run: bool,
-    fmt: str,
-    close_holes: int | None,
-    repair_non_manifold: str | None,
-    remove_small_components: int | None,
-    keep_largest: bool,
-    weld_tolerance: float | None,
-    engine: str,
-    fail_on: str,
-    allow_open: bool,
-    keep_partial: bool,
-    verify: bool,
-    engine_timeout: float,
-    engine_memory: int,
-) -> None:
+def fix(**flags: Any) -> None:
     """Repair IN into OUT: weld, remove duplicate/degenerate faces and unreferenced vertices,
     orient, make solids outward (plus the opt-in steps), then prove it by re-checking OUT."""
-    in_format = _format_of(input_path, "IN")
-    if in_place and output:
+    args = FixArgs(**flags)
+    target, out_format = _validated_target(args)
+    _require_engines(
+        verify=args.verify,
+        pymeshlab_steps=bool(
+            args.close_holes
+            or args.repair_non_manifold
+            or args.remove_small_components
+            or args.keep_largest
+        )
+        or args.weld_tolerance is not None,
+        manifold_steps=args.engine == "manifold",
+    )
+    request = _request(args, target, out_format)
+    report = _run(request)
+    click.echo(to_json(report) if args.fmt == "json" else to_text(report), nl=False)
+    sys.exit(report.exit_code)
+
+
+@dataclass(frozen=True)
+class FixArgs:
+    """The command line of one `fix` run, as click parsed it."""
+
+    input_path: str
+    output: str | None
+    in_place: bool
+    no_backup: bool
+    force: bool
+    dry_run: bool
+    fmt: str
+    close_holes: int | None
+    repair_non_manifold: str | None
+    remove_small_components: int | None
+    keep_largest: bool
+    weld_tolerance: float | None
+    engine: str
+    fail_on: str
+    allow_open: bool
+    keep_partial: bool
+    verify: bool
+    engine_timeout: float
+    engine_memory: int
+
+
+def _validated_target(args: FixArgs) -> tuple[str | None, str]:
+    """Where the result goes and in which format; every usage error before a byte is read."""
+    in_format = _format_of(args.input_path, "IN")
+    if args.in_place and args.output:
         raise click.UsageError("give -o OUT or --in-place, not both")
-    if no_backup and not in_place:
+    if args.no_backup and not args.in_place:
         raise click.UsageError("--no-backup only applies to --in-place")
-    if not (output or in_place or dry_run):
+    if not (args.output or args.in_place or args.dry_run):
         raise click.UsageError("say where to write: -o OUT, --in-place, or --dry-run")
-    params.positive_tolerance(weld_tolerance)
-    target = input_path if in_place else output
+    params.positive_tolerance(args.weld_tolerance)
+    target = args.input_path if args.in_place else args.output
     out_format = _format_of(target, "OUT") if target else in_format
-    if in_place and out_format != in_format:
+    if args.in_place and out_format != in_format:
         raise click.UsageError("--in-place keeps the input's format")
+    output = args.output
     if output and os.path.exists(output):
-        if os.path.samefile(output, input_path):
+        if os.path.samefile(output, args.input_path):
             raise click.UsageError(
                 "OUT is the input file: meshcheck never writes over its input "
                 "(use --in-place, which keeps IN.orig)"
             )
         if not os.path.isfile(output):
             raise click.UsageError(f"OUT {output!r} exists and is not a regular file")
-        if not force and not dry_run:
+        if not args.force and not args.dry_run:
             raise click.UsageError(
                 f"OUT {output!r} exists; it was not touched (--force replaces it)"
             )
-    if in_place and not no_backup and os.path.exists(input_path + ".orig") and not force:
-        raise click.UsageError(
-            f"{input_path + '.orig'!r} exists; it was not touched (--force replaces it)"
-        )
+    backup = args.input_path + ".orig"
+    if args.in_place and not args.no_backup and os.path.exists(backup) and not args.force:
+        raise click.UsageError(f"{backup!r} exists; it was not touched (--force replaces it)")
+    return target, out_format
 
-    _require_engines(
-        verify=verify,
-        pymeshlab_steps=bool(
-            close_holes or repair_non_manifold or remove_small_components or keep_largest
-        )
-        or weld_tolerance is not None,
-        manifold_steps=engine == "manifold",
-    )
+
+def _request(args: FixArgs, target: str | None, out_format: str) -> Any:
     from meshcheck.repair.engines import Limits
-    from meshcheck.repair.pipeline import FixOptions, FixRequest, run_fix
-    from meshcheck.repair.render import to_json, to_text
+    from meshcheck.repair.pipeline import FixOptions, FixRequest
 
     options = FixOptions(
-        close_holes=close_holes,
-        repair_non_manifold=repair_non_manifold,
-        remove_small_components=remove_small_components,
-        keep_largest=keep_largest,
-        weld_tolerance=weld_tolerance,
-        engine=engine,
-        fail_on=fail_on,
-        allow_open=allow_open,
-        verify=verify,
-        limits=Limits(timeout=engine_timeout, memory=engine_memory),
+        close_holes=args.close_holes,
+        repair_non_manifold=args.repair_non_manifold,
+        remove_small_components=args.remove_small_components,
+        keep_largest=args.keep_largest,
+        weld_tolerance=args.weld_tolerance,
+        engine=args.engine,
+        fail_on=args.fail_on,
+        allow_open=args.allow_open,
+        verify=args.verify,
+        limits=Limits(timeout=args.engine_timeout, memory=args.engine_memory),
     )
-    request = FixRequest(
-        input=input_path,
+    return FixRequest(
+        input=args.input_path,
         output=target,
         output_format=out_format,
         options=options,
-        dry_run=dry_run,
-        keep_partial=keep_partial,
-        in_place=in_place,
-        backup=not no_backup,
+        dry_run=args.dry_run,
+        keep_partial=args.keep_partial,
+        in_place=args.in_place,
+        backup=not args.no_backup,
     )
+
+
+def _run(request: Any) -> Any:
+    """The pipeline; Ctrl-C, SIGTERM and SIGHUP stop it with nothing written (exit 128+sig),
+    and a bug becomes an MC090 record (exit 3), never a traceback."""
     from meshcheck.batch.lifetime import exit_status, signal_name, terminate_as_interrupt
+    from meshcheck.repair.pipeline import run_fix
 
     try:
         with terminate_as_interrupt():
-            report = run_fix(request)
-    except KeyboardInterrupt as stop:  # Ctrl-C, SIGTERM, SIGHUP: engines stopped, temp removed
+            return run_fix(request)
+    except KeyboardInterrupt as stop:  # engines stopped, temp removed
         click.echo(f"meshcheck fix: {signal_name(stop)}; nothing written", err=True)
         sys.exit(exit_status(stop))
-    except Exception as error:  # a bug in meshcheck: a record with MC090, exit 3
+    except Exception as error:
         from meshcheck.repair.pipeline import error_report
 
-        report = error_report(request, "MC090", f"internal error: {type(error).__name__}: {error}")
-    click.echo(to_json(report) if fmt == "json" else to_text(report), nl=False)
-    sys.exit(report.exit_code)
+        return error_report(request, "MC090", f"internal error: {type(error).__name__}: {error}")
+
+
+def to_json(report: Any) -> str:
+    from meshcheck.repair.render import to_json as render
+
+    return render(report)
+
+
+def to_text(report: Any) -> str:
+    from meshcheck.repair.render import to_text as render
+
+    return render(report)
 
 
 def _require_engines(verify: bool, pymeshlab_steps: bool, manifold_steps: bool) -> None:
