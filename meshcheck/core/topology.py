@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from meshcheck.core import kernels
+from meshcheck.core.weld import renumber_by_first_use
 
 
 @dataclass(frozen=True)
@@ -102,17 +103,6 @@ def _components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
             parent = grand
     labels, count = _dense_labels(parent, n)
     return count, labels
-
-
-def _first_use_order(labels: np.ndarray, count: int) -> np.ndarray:
-    """Relabel so that label ids increase with the first element that carries them."""
-    first = np.full(count, labels.size, dtype=np.int64)
-    seen = np.concatenate(([True], labels[1:] != labels[:-1])) if labels.size else labels
-    idx = np.flatnonzero(seen)
-    np.minimum.at(first, labels[idx], idx)
-    rank = np.empty(count, dtype=np.int64)
-    rank[np.argsort(first, kind="stable")] = np.arange(count, dtype=np.int64)
-    return rank[labels]
 
 
 def degenerate_mask(faces: np.ndarray) -> np.ndarray:
@@ -324,7 +314,7 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
         pa = pb = np.zeros(0, dtype=np.int64)
     n_comp, patch_comp = _components(n_patches, pa, pb)
     face_component = patch_comp[patch]
-    face_component = _first_use_order(face_component, n_comp) if n_faces else face_component
+    face_component = renumber_by_first_use(face_component, n_comp) if n_faces else face_component
 
     boundary_halves = order[starts[edge_count == 1]]
     del order, starts  # big meshes: the fans need the memory
@@ -483,7 +473,7 @@ def _fans_and_loops(
         raw_loop = node_loop[a_id]
         nodes = np.bincount(node_loop, minlength=n_loops)
         closes = nodes == np.bincount(raw_loop, minlength=n_loops)  # a cycle: as many ends as edges
-        edge_loop = _first_use_order(raw_loop, n_loops)
+        edge_loop = renumber_by_first_use(raw_loop, n_loops)
         loop_closed = np.zeros(n_loops, dtype=bool)
         loop_closed[edge_loop] = closes[raw_loop]
         boundary_edge_ids = half_edge_edge[bh]

@@ -164,19 +164,23 @@ def tolerance_groups(vertices: np.ndarray, tolerance: float) -> np.ndarray:
     b = finite_ids[pairs[:, 1]] if pairs.size else np.zeros(0, dtype=np.int64)
     graph = coo_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(n_base, n_base))
     _, labels = connected_components(graph, directed=False)
-    return _renumber_by_first_use(labels[base].astype(np.int64))
+    return renumber_by_first_use(labels[base].astype(np.int64))
 
 
-def _renumber_by_first_use(group: np.ndarray) -> np.ndarray:
-    """Relabel groups 0..k-1 in order of their first vertex, so ids follow the file."""
-    if group.size == 0:
-        return group
-    n = int(group.max()) + 1
-    first = np.full(n, group.size, dtype=np.int64)
-    np.minimum.at(first, group, np.arange(group.size, dtype=np.int64))
+def renumber_by_first_use(labels: np.ndarray, count: int | None = None) -> np.ndarray:
+    """Relabel dense labels 0..count-1 so ids increase with the first element carrying them
+    (welded vertices, components and loops then follow the file's own order).
+
+    Only the starts of runs of equal labels can be first uses, so only those are scattered."""
+    if labels.size == 0:
+        return labels.astype(np.int64)
+    n = int(labels.max()) + 1 if count is None else count
+    first = np.full(n, labels.size, dtype=np.int64)
+    starts = np.flatnonzero(np.concatenate(([True], labels[1:] != labels[:-1])))
+    np.minimum.at(first, labels[starts], starts)
     rank = np.empty(n, dtype=np.int64)
     rank[np.argsort(first, kind="stable")] = np.arange(n, dtype=np.int64)
-    return rank[group]
+    return rank[labels]
 
 
 def first_vertex_of(remap: np.ndarray, n_welded: int) -> np.ndarray:

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from meshcheck.core.attributed import MeshState, degenerate_mask, duplicate_mask
-from meshcheck.core.weld import exact_groups
+from meshcheck.core.weld import exact_groups, renumber_by_first_use
 
 #: How far (as a fraction of the way to its fan's centre) a split vertex copy is moved, so that
 #: an exact weld (what `meshcheck check` and slicers do) cannot join the copies again.
@@ -63,16 +63,6 @@ def _plural(n: int, word: str, many: str | None = None) -> str:
     return f"{n} {word if n == 1 else (many or word + 's')}"
 
 
-def _first_use(labels: np.ndarray) -> np.ndarray:
-    """Relabel 0..k-1 in order of first appearance."""
-    if labels.size == 0:
-        return labels.astype(np.int64)
-    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
-    rank = np.empty(first.size, dtype=np.int64)
-    rank[np.argsort(first, kind="stable")] = np.arange(first.size, dtype=np.int64)
-    return rank[inverse.reshape(-1)]
-
-
 # -- default steps (engine: meshcheck) ---------------------------------------------------------
 
 
@@ -88,7 +78,7 @@ def weld(state: MeshState) -> tuple[MeshState, StepRecord]:
         _, attr = np.unique(record, return_inverse=True)
         pairs = np.stack([position, attr.reshape(-1)], axis=1)
         _, label = np.unique(pairs, axis=0, return_inverse=True)
-        label = _first_use(label.reshape(-1))
+        label = renumber_by_first_use(label.reshape(-1))
     else:
         label = position
     n_new = int(label.max()) + 1
