@@ -31,6 +31,7 @@ class CheckOptions:
     max_file_size: int = 4 << 30
     max_faces: int = 200_000_000
     timings: bool = False
+    self_intersections: bool = True  # test faces for crossings (False: the stat is null)
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> CheckOptions:
@@ -88,4 +89,5 @@ class CheckOptions:
             "crack_tolerance": data["crack_tolerance"],
             "high_degree": self.high_degree,
             "needle_ratio": self.needle_ratio,
+            "self_intersections": self.self_intersections,
         }

@@ -155,8 +155,22 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
     geom = geometry.measure(mesh.vertices[file_vertex], tri, used)
     zero_area = _zero_area(geom, options)
     clock.lap("geometry")
+    repeats = None
+    if duplicate.size:
+        n = tri.shape[0]
+        repeats = (tri.reshape(-1), np.full(n, 3), np.arange(0, 3 * n, 3))
+    crossing = _crossings(mesh.vertices[file_vertex], tri, geom.finite, options, None, repeats)
+    clock.lap("self_intersections")
     file_stats = stats.compute(
-        mesh, welded, topo, geom, int(degenerate.sum()), int(duplicate.size), zero_area, used_any
+        mesh,
+        welded,
+        topo,
+        geom,
+        int(degenerate.sum()),
+        int(duplicate.size),
+        zero_area,
+        used_any,
+        crossings=_crossing_counts(crossing),
     )
     ctx = Context(
         path=path,
@@ -171,8 +185,46 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
         duplicate_faces=duplicate,
         zero_area=zero_area,
         file_vertex=file_vertex,
+        crossings=crossing,
     )
     return _checked(ctx, clock)
+
+
+def _crossings(
+    points: Any,
+    triangles: Any,
+    finite: bool,
+    options: CheckOptions,
+    unit: Any = None,
+    repeats: Any = None,
+) -> Any:
+    """The exact self-intersection answer (`meshcheck.core.crossings`) in measured-face ids,
+    or None when the test does not run (asked off, or coordinates that are not finite).
+
+    `unit` maps each triangle to its polygon (a polygon mesh: pairs are counted per polygon,
+    and a polygon is named by its first measured triangle); `repeats` is `(cycles, sizes,
+    starts)` of the units when some repeat another's vertex set (counted, not listed)."""
+    if not options.self_intersections or not finite:
+        return None
+    from dataclasses import replace
+
+    import numpy as np
+
+    from meshcheck.core import crossings
+
+    rep = crossings.vertex_set_classes(*repeats) if repeats is not None else None
+    found = crossings.find(points, triangles, unit, rep)
+    if unit is None:
+        return found
+    first = np.full(int(unit.max()) + 1 if unit.size else 0, -1, dtype=np.int64)
+    first[unit[::-1]] = np.arange(unit.size - 1, -1, -1, dtype=np.int64)
+    faces = first[found.faces]
+    return replace(found, pairs=first[found.pairs], faces=faces[faces >= 0])
+
+
+def _crossing_counts(found: Any) -> tuple[int, int] | None:
+    """(pairs, faces in any pair) for the stats."""
+    return None if found is None else (found.n_pairs, found.n_faces)
 
 
 def _analyse_polygons(
@@ -206,6 +258,12 @@ def _analyse_polygons(
     geom = geometry.measure(points_real, geo_tri, used)
     zero_area = _zero_area(geom, options)
     clock.lap("geometry")
+    polygon_of_geo = shape.polygon_of_fan[geo_faces]
+    repeats = None
+    if shape.duplicate_polygons.size:
+        repeats = (shape.cycles, shape.sizes, shape.starts)
+    crossing = _crossings(points_real, geo_tri, geom.finite, options, polygon_of_geo, repeats)
+    clock.lap("self_intersections")
     duplicate = shape.first_tri[shape.duplicate_polygons]
     duplicate = duplicate[duplicate >= 0]
     sides = shape.side_mask(topo.edges)
@@ -222,8 +280,8 @@ def _analyse_polygons(
         polygons=shape.n_polygons,
         degree=shape.degree(topo.edges[sides]),
         sides=sides,
+        crossings=_crossing_counts(crossing),
     )
-    polygon_of_geo = shape.polygon_of_fan[geo_faces]
     tri_of_geo = shape.first_tri[polygon_of_geo]
     geo_component = np.where(tri_of_geo >= 0, topo.face_component[np.maximum(tri_of_geo, 0)], -1)
     ctx = Context(
@@ -245,6 +303,7 @@ def _analyse_polygons(
         n_real=n_real,
         polygon_shape=shape,
         polygon_of_geometry=polygon_of_geo,
+        crossings=crossing,
         cache={"sides": sides},
     )
     return _checked(ctx, clock)
@@ -370,7 +429,10 @@ def verdict(stats: dict[str, Any], findings: Iterable[Finding], open_paths: int 
         problems.append(f"{faces} wound inconsistently" if flip else "inconsistent winding")
     if "MC403" in codes:
         problems.append("inside out")
-    said = {"MC101", "MC102", "MC103", "MC301", "MC401", "MC402", "MC403"}
+    crossings = stats.get("self_intersections")
+    if crossings:  # whether or not MC504 was selected: a crossing surface is never a solid
+        problems.append(f"self-intersecting ({crossings} face pair{'s' if crossings > 1 else ''})")
+    said = {"MC101", "MC102", "MC103", "MC301", "MC401", "MC402", "MC403", "MC504"}
     for f in findings:  # other errors (NaN coordinates, an expectation unmet) are named too
         if f.severity == Severity.ERROR and f.code not in said:
             problems.append(f"{f.name} ({f.code})")
@@ -380,5 +442,7 @@ def verdict(stats: dict[str, Any], findings: Iterable[Finding], open_paths: int 
     if not problems:
         genus = stats["genus"]
         kind = "closed oriented solid" if stats["closed"] else "open oriented surface"
+        if stats["closed"] and stats.get("self_intersections") is None:
+            kind = "closed oriented surface (self-intersections not tested)"
         return f"{kind}, genus {genus}, {shells}" if genus is not None else f"{kind}, {shells}"
     return ", ".join(problems) + f" ({shells})"

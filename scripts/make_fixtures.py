@@ -79,6 +79,8 @@ KEYS = (
     "non_manifold_vertices",
     "duplicate_faces",
     "degenerate_faces",
+    "self_intersections",
+    "self_intersecting_faces",
     "unreferenced_vertices",
     "duplicate_vertices",
     "volume_sign",
@@ -145,8 +147,11 @@ def clean_closed(
     volume_sign: int = 1,
     polygons: int | None = None,
     sides: int | None = None,
+    self_intersections: int = 0,
+    self_intersecting_faces: int = 0,
 ) -> Expected:
-    """Describe closed, consistently wound 2-manifold(s) without defects.
+    """Describe closed, consistently wound 2-manifold(s) without defects (crossings only where
+    the construction puts them).
 
     `f` counts triangles (after fan triangulation). For a polygon mesh give `polygons` and
     their total `sides`: an edge is a polygon side, shared by exactly two polygons, so
@@ -183,6 +188,8 @@ def clean_closed(
         unreferenced_vertices=0,
         duplicate_vertices=n_file - v,
         volume_sign=volume_sign,
+        self_intersections=self_intersections,
+        self_intersecting_faces=self_intersecting_faces,
     )
 
 
@@ -945,10 +952,13 @@ def simple_obj_fixtures() -> Fixtures:
     # twice in opposite directions, chi = 2.  The second face repeats the first's vertex set
     # (duplicate_faces = 1).  The signed volume is exactly 0, so volume_sign is omitted.
     pillow = clean_closed("", v=3, f=2)
+    # Two faces on the same three vertices always count as one crossing pair.
     pillow.update(
         what="Two triangles on the same 3 vertices with opposite winding: closed, chi 2, "
         "violates the Heawood bound V >= 4",
         duplicate_faces=1,
+        self_intersections=1,
+        self_intersecting_faces=2,
     )
     del pillow["volume_sign"]
     out["pillow.obj"] = (
@@ -972,6 +982,10 @@ def simple_obj_fixtures() -> Fixtures:
             "with the zero-area sliver A-B-M (distinct, collinear) closing the surface",
             v=5,
             f=6,
+            # the sliver takes no part, but M lies on edge AB of face ACB: ACB touches AMD
+            # (shared A; M on AMD's far edge MD) and MBD (shared B) there: 2 pairs, 3 faces
+            self_intersections=2,
+            self_intersecting_faces=3,
         ),
     )
 
@@ -1387,6 +1401,76 @@ def catalogue_fixtures() -> Fixtures:
     return out
 
 
+def crossing_fixtures() -> Fixtures:
+    """Surfaces that meet themselves, one configuration each; the crossing pairs are counted by
+    hand in the comments (MC504; the convention is in meshcheck/core/self_intersections.py)."""
+    out: Fixtures = {}
+    big = [(4 * x, 4 * y, 4 * z) for x, y, z in TET_V]  # x, y, z >= 0 and x + y + z <= 4
+    # B: the same corner tetrahedron moved by (1, 1, 1): its corner (1, 1, 1) is inside A (sum 3);
+    # only A's slanted face (x+y+z = 4) meets B, and it crosses B's three faces at that corner
+    # (on z = 1 it is the segment x + y = 3, which enters B's face x, y >= 1): 3 pairs, 4 faces
+    verts = big + translate(big, (1, 1, 1))
+    faces = TET_T + [(a + 4, b + 4, c + 4) for a, b, c in TET_T]
+    out["interpenetrating_tetrahedra.obj"] = (
+        obj_text(verts, faces, ["tetrahedron B pushed into A by its corner"]),
+        clean_closed(
+            "Two closed tetrahedra, one's corner pushed into the other: 3 crossing face pairs",
+            v=8,
+            f=8,
+            components=2,
+            self_intersections=3,
+            self_intersecting_faces=4,
+        ),
+    )
+    # B's corner at (1, 1, 2), exactly on A's slanted face (1 + 1 + 2 = 4), B in z >= 2: they
+    # touch at that one point; A's face against B's three faces there: 3 pairs, 4 faces
+    verts = big + translate(big, (1, 1, 2))
+    out["tetrahedra_touching_at_a_point.obj"] = (
+        obj_text(verts, faces, ["tetrahedron B's corner lies on A's slanted face"]),
+        clean_closed(
+            "Two closed tetrahedra, one's corner exactly on the other's face: 3 touching pairs",
+            v=8,
+            f=8,
+            components=2,
+            self_intersections=3,
+            self_intersecting_faces=4,
+        ),
+    )
+    # squares [0,2]x[0,2] and [1,3]x[0,2] in z = 0, each cut along its rising diagonal; in the
+    # strip 1 <= x <= 2 the lower triangles overlap each other and the other's upper one, the
+    # upper ones overlap each other; only A-upper (y >= x) and B-lower (y <= x - 1) miss: 3 pairs
+    verts = [(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0), (1, 0, 0), (3, 0, 0), (3, 2, 0), (1, 2, 0)]
+    faces = [(0, 1, 2), (0, 2, 3), (4, 5, 6), (4, 6, 7)]
+    out["coplanar_overlapping_squares.obj"] = (
+        obj_text(verts, faces, ["two squares in one plane, overlapping in 1 <= x <= 2"]),
+        expect(
+            "Two open squares overlapping in their plane: 3 crossing face pairs",
+            vertices=8,
+            faces=4,
+            boundary_edges=8,
+            components=2,
+            self_intersections=3,
+            self_intersecting_faces=4,
+        ),
+    )
+    # two triangles on the edge (0,0,0)-(1,0,0), both in z = 0 with their third vertices on the
+    # same side (y > 0): the second folds flat onto the first: 1 pair
+    verts = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0.5, 0.5, 0)]
+    out["folded_triangle_pair.obj"] = (
+        obj_text(verts, [(0, 1, 2), (1, 0, 3)], ["a triangle folded flat onto its neighbour"]),
+        expect(
+            "Two triangles on one edge folded flat onto each other: 1 crossing pair",
+            vertices=4,
+            faces=2,
+            edges=5,
+            components=1,
+            self_intersections=1,
+            self_intersecting_faces=2,
+        ),
+    )
+    return out
+
+
 def build_all() -> Fixtures:
     """Every fixture, keyed by file name."""
     out: Fixtures = {}
@@ -1397,6 +1481,7 @@ def build_all() -> Fixtures:
         rich_obj_fixtures,
         surface_fixtures,
         catalogue_fixtures,
+        crossing_fixtures,
     ):
         part = builder()
         clash = set(part) & set(out)

@@ -1084,7 +1084,7 @@ def big_cases() -> list[tuple[Case, Callable[[Path], None]]]:
                 "100 000 copies of one triangle",
                 b"",
                 "ok",
-                findings=("MC102", "MC103", "MC201", "MC204"),
+                findings=("MC102", "MC103", "MC201", "MC204", "MC504"),
             ),
             many_duplicates,
         ),

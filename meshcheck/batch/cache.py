@@ -729,6 +729,8 @@ STATS: dict[str, Callable[[Any, str], None]] = {
     "duplicate_faces": _count,
     "degenerate_faces": _count,
     "zero_area_faces": _count,
+    "self_intersections": _optional(_count),
+    "self_intersecting_faces": _optional(_count),
     "volume": _optional(_number),
     "area": _optional(_number),
     "bbox": _optional(_bbox),

@@ -18,7 +18,7 @@ from meshcheck.options import CheckOptions
 
 _TOP_KEYS = {
     "select", "ignore", "per-file-ignores", "fail-on", "weld-tolerance", "exclude", "include",
-    "jobs", "expect", "allow-open", "timeout",
+    "jobs", "expect", "allow-open", "timeout", "self-intersections",
 }  # fmt: skip
 _EXPECT_KEYS = {"closed", "genus", "components", "allow-open"}
 
@@ -308,8 +308,8 @@ def _check_value(key: str, value: Any, where: str) -> Any:
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ConfigError(f"{where}: jobs must be a whole number ≥ 1")
         return value
-    if key == "allow-open":
+    if key in ("allow-open", "self-intersections"):
         if not isinstance(value, bool):
-            raise ConfigError(f"{where}: allow-open must be true or false")
+            raise ConfigError(f"{where}: {key} must be true or false")
         return value
     raise ConfigError(f"{where}: unknown key {key!r}")  # pragma: no cover (checked above)

@@ -56,6 +56,7 @@ _MODULE_NAMES = (
     "mc501_zero_area_face",
     "mc502_needle_face",
     "mc503_suspicious_scale",
+    "mc504_self_intersection",
 )
 
 ALL: tuple[Check, ...] = tuple(

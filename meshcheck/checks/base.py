@@ -103,6 +103,9 @@ class Context:
     n_real: int | None = None  # welded vertices (the rest are virtual)
     polygon_shape: Any = None  # meshcheck.core.polygons.PolygonTopology of a polygon mesh
     polygon_of_geometry: Any = None  # (F_g,) polygon of each measured fan triangle
+    #: `meshcheck.core.crossings.Crossings` in measured-face ids (a polygon is named by its
+    #: first fan triangle); None when the self-intersection test did not run
+    crossings: Any = None
 
     @property
     def real_vertices(self) -> int:

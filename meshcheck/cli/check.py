@@ -48,6 +48,7 @@ class CheckArgs:
     quiet: bool
     color: bool | None
     timings: bool
+    no_self_intersections: bool
     max_file_size: int
     max_faces: int
     high_degree: int
@@ -99,6 +100,11 @@ class RunSettings:
     "--color/--no-color", default=None, help="Colour (default: on a TTY, unless NO_COLOR)."
 )
 @click.option("--timings", is_flag=True, help="Add per-stage timings to the report.")
+@click.option(
+    "--no-self-intersections",
+    is_flag=True,
+    help="Skip the face-crossing test (MC504); the stat is then null, never 0.",
+)
 @click.option("--max-file-size", type=params.ByteSize(), default="4GiB", show_default=True)
 @click.option("--max-faces", type=click.IntRange(min=1), default=200_000_000, show_default=True)
 @click.option(
@@ -212,6 +218,8 @@ def _options_from(
         expect_components=args.expect_components,
         allow_open=values.get("allow-open", False) if args.allow_open is None else args.allow_open,
         timings=args.timings,
+        self_intersections=not args.no_self_intersections
+        and values.get("self-intersections", True),
         max_file_size=args.max_file_size,
         max_faces=args.max_faces,
         high_degree=args.high_degree,

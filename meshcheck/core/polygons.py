@@ -390,12 +390,113 @@ def inner_triangulation(shape: PolygonTopology, fan: np.ndarray, points: np.ndar
     concave = np.zeros(sizes.size, dtype=bool)
     concave[larger[_has_reflex_corner(shape, points, larger)]] = True
     concave |= keyhole
+    _refan_off_straight_corners(out, shape, points, larger[~concave[larger]])
     for poly in np.flatnonzero(concave & (sizes <= 10_000)):  # rare: one loop per such polygon
         ring = cycles[starts[poly] : starts[poly] + sizes[poly]]
         triangles = _ear_clip(ring, points)
         if triangles is not None:
             out[first_row[poly] : first_row[poly] + len(triangles)] = triangles
+    _separate_shared_ears(out, shape)
     return out
+
+
+#: a corner whose sides turn by less than this (radians, in the polygon's plane) is straight:
+#: a vertex in the middle of a side, as n-gon exports have along curved strips
+STRAIGHT_TURN = 0.2
+
+
+def _refan_off_straight_corners(
+    out: np.ndarray, shape: PolygonTopology, points: np.ndarray, ids: np.ndarray
+) -> None:
+    """Convex polygons whose fan would cut an ear at a straight corner are fanned from a
+    corner whose neighbours are not straight (a straight one if it can).
+
+    Why: the ear at a straight corner of a curved side is a sliver standing across the
+    surface; the polygon on the other side of that side cuts its own slivers there, and they
+    cross — a self-intersection made by the triangulation, not by the file. A fan from corner v
+    cuts ears only at v's two neighbours."""
+    if not ids.size:
+        return
+    sizes, starts, cycles = shape.sizes[ids], shape.starts[ids], shape.cycles
+    corners = _corners_of(ids, shape.starts, shape.sizes)
+    here = points[cycles[corners]]
+    before = points[cycles[shape.previous_corner[corners]]]
+    after = points[cycles[shape.next_corner[corners]]]
+    owner = np.repeat(np.arange(ids.size), sizes)
+    firsts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    with np.errstate(all="ignore"):
+        normal = np.add.reduceat(np.cross(here, after), firsts, axis=0)
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        n = normal[owner]
+        e1, e2 = here - before, after - here
+        e1 -= np.einsum("ij,ij->i", e1, n)[:, None] * n
+        e2 -= np.einsum("ij,ij->i", e2, n)[:, None] * n
+        turn = np.arctan2(np.einsum("ij,ij->i", np.cross(e1, e2), n), np.einsum("ij,ij->i", e1, e2))
+    straight = np.abs(turn) < STRAIGHT_TURN  # NaN (a degenerate plane): not straight
+
+    def in_list(cycle_position: np.ndarray) -> np.ndarray:  # cycle position -> row here
+        return firsts[owner] + cycle_position - shape.starts[ids][owner]
+
+    local = np.arange(corners.size) - firsts[owner]
+    good_apex = ~straight[in_list(shape.previous_corner[corners])]
+    good_apex &= ~straight[in_list(shape.next_corner[corners])]
+    # the file's fan (from corner 0) cuts its ears at corners 1 and n-1
+    fan_ear = (local == 1) | (local == sizes[owner] - 1)
+    needs = np.bincount(owner, weights=fan_ear & straight, minlength=ids.size) > 0
+    score = 2 * good_apex.astype(np.int64) + straight
+    order = np.lexsort((local, -score, owner))  # per polygon: best score, then earliest
+    chosen = order[np.concatenate(([True], owner[order][1:] != owner[order][:-1]))]
+    best = local[chosen]
+    move = needs & (score[chosen] >= 2)
+    polys = np.flatnonzero(move)
+    if not polys.size:
+        return
+    k = sizes[polys] - 2
+    poly_of_row = np.repeat(polys, k)
+    step = np.arange(int(k.sum())) - np.repeat(np.cumsum(k) - k, k)
+    size_r = sizes[poly_of_row]
+    base, apex = starts[poly_of_row], best[poly_of_row]
+
+    def corner(offset: np.ndarray) -> np.ndarray:
+        return cycles[base + (apex + offset) % size_r]
+
+    rows = shape.first_fan[ids[poly_of_row]] + step
+    out[rows] = np.stack([corner(np.zeros_like(step)), corner(step + 1), corner(step + 2)], axis=1)
+
+
+def _separate_shared_ears(out: np.ndarray, shape: PolygonTopology) -> None:
+    """Two polygons that share a path a–v–b (v a corner of only those two, often a vertex in
+    the middle of a straight side) can each cut off the ear (a, v, b): both triangulations then
+    hold the same triangle, the sliver between the path and the chord a–b, which lies inside
+    one of them at most. Such a doubled triangle is an artefact of the triangulation, not of
+    the file; every later polygon holding it is re-triangulated as a fan from v, which has no
+    triangle (a, v, b). A loop over those polygons only (rare)."""
+    sizes = shape.sizes
+    rows = np.flatnonzero(np.repeat(sizes >= 4, sizes - 2))
+    if rows.size < 2:
+        return
+    polygon = shape.polygon_of_fan[rows]
+    key = np.sort(out[rows], axis=1)
+    _, group, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    group = group.reshape(-1)
+    repeated = np.flatnonzero(counts[group] > 1)
+    if not repeated.size:
+        return
+    order = repeated[np.lexsort((polygon[repeated], group[repeated]))]
+    later = np.concatenate(([False], group[order][1:] == group[order][:-1]))
+    later &= np.concatenate(([False], polygon[order][1:] != polygon[order][:-1]))
+    for k in order[later]:
+        poly, triangle = int(polygon[k]), out[rows[k]]
+        start, size = int(shape.starts[poly]), int(sizes[poly])
+        ring = shape.cycles[start : start + size]
+        for corner in range(size):  # the ear's middle corner: its neighbours are the other two
+            near = {int(ring[corner - 1]), int(ring[(corner + 1) % size])}
+            if int(ring[corner]) in triangle and near == set(triangle.tolist()) - {ring[corner]}:
+                turned = np.roll(ring, -corner)
+                fan = np.stack([np.full(size - 2, turned[0]), turned[1:-1], turned[2:]], axis=1)
+                first = int(shape.first_fan[poly])
+                out[first : first + size - 2] = fan
+                break
 
 
 def _has_reflex_corner(shape: PolygonTopology, points: np.ndarray, ids: np.ndarray) -> np.ndarray:

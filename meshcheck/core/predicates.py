@@ -92,8 +92,16 @@ def _in_range(x: FloatArray, lo: float, hi: float) -> BoolArray:
     return (ax == 0.0) | ((ax >= lo) & (ax <= hi))
 
 
+def _rows_in_range(X: FloatArray, lo: float, hi: float) -> BoolArray:
+    """Rows of an (n, k) array whose entries all pass the range guard."""
+    ok = _in_range(X[:, 0], lo, hi)
+    for j in range(1, X.shape[1]):
+        ok &= _in_range(X[:, j], lo, hi)
+    return ok
+
+
 def _sign(x: FloatArray) -> SignArray:
-    return np.sign(x).astype(np.int8)
+    return (x > 0.0).view(np.int8) - (x < 0.0).view(np.int8)  # NaN (never decided) -> 0
 
 
 def orient3d_filter(
@@ -117,9 +125,9 @@ def orient3d_filter(
             + np.abs(az) * (np.abs(p5) + np.abs(p6))
         )
         ok = (
-            _in_range(A, O3_LO, O3_HI).all(axis=1)
-            & _in_range(B, O3_LO, O3_HI).all(axis=1)
-            & _in_range(C, O3_LO, O3_HI).all(axis=1)
+            _rows_in_range(A, O3_LO, O3_HI)
+            & _rows_in_range(B, O3_LO, O3_HI)
+            & _rows_in_range(C, O3_LO, O3_HI)
         )
         decided = ok & ((np.abs(det) > O3_ERR * perm) | (perm == 0.0))
     return _sign(det), decided
@@ -134,7 +142,7 @@ def orient2d_filter(a: FloatArray, b: FloatArray, c: FloatArray) -> tuple[SignAr
         p2 = A[:, 1] * B[:, 0]
         det = p1 - p2
         perm = np.abs(p1) + np.abs(p2)
-        ok = _in_range(A, O2_LO, O2_HI).all(axis=1) & _in_range(B, O2_LO, O2_HI).all(axis=1)
+        ok = _rows_in_range(A, O2_LO, O2_HI) & _rows_in_range(B, O2_LO, O2_HI)
         decided = ok & ((np.abs(det) > O2_ERR * perm) | (perm == 0.0))
     return _sign(det), decided
 
@@ -231,7 +239,7 @@ def plane_terms(a: FloatArray, b: FloatArray, c: FloatArray) -> PlaneTerms:
         out[:, 6] = np.abs(p1) + np.abs(p2)
         out[:, 7] = np.abs(p3) + np.abs(p4)
         out[:, 8] = np.abs(p5) + np.abs(p6)
-        ok = _in_range(B, O3_LO, O3_HI).all(axis=1) & _in_range(C, O3_LO, O3_HI).all(axis=1)
+        ok = _rows_in_range(B, O3_LO, O3_HI) & _rows_in_range(C, O3_LO, O3_HI)
         out[:, 9] = ok
     return PlaneTerms(out)
 

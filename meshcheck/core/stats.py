@@ -38,6 +38,8 @@ STAT_NAMES = (
     "duplicate_faces",
     "degenerate_faces",
     "zero_area_faces",
+    "self_intersections",
+    "self_intersecting_faces",
     "volume",
     "area",
     "bbox",
@@ -61,6 +63,7 @@ def compute(
     polygons: int | None = None,
     degree: np.ndarray | None = None,
     sides: np.ndarray | None = None,
+    crossings: tuple[int, int] | None = None,
 ) -> dict[str, Any]:
     """Assemble the stats dict in STAT_NAMES order (`vertices_used`: welded, by any face).
 
@@ -107,6 +110,9 @@ def compute(
         "duplicate_faces": n_duplicate,
         "degenerate_faces": n_degenerate,
         "zero_area_faces": int(zero_area.sum()),
+        # (pairs, faces) of the exact crossing test; None when it did not run
+        "self_intersections": None if crossings is None else crossings[0],
+        "self_intersecting_faces": None if crossings is None else crossings[1],
         "volume": _volume(topo, geom, closed and consistent and orientable),
         "area": _finite(float(geom.face_area.sum())) if geom.finite else None,
         "bbox": _bbox(geom) if geom.finite and v_analysed else None,

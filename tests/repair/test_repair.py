@@ -50,7 +50,7 @@ CASES = [
     (
         "duplicate_face.obj",
         [],
-        ["MC102", "MC103", "MC201", "MC204"],
+        ["MC102", "MC103", "MC201", "MC204", "MC504"],  # a face and its copy: one pair
         [],
         {"remove-duplicate-faces": "meshcheck"},
     ),
@@ -75,7 +75,7 @@ CASES = [
     (
         "cracked_cube.stl",
         ["--weld-tolerance", "1e-5"],
-        ["MC101", "MC105", "MC201"],
+        ["MC101", "MC105", "MC201", "MC504"],  # the crack's vertex touched the far face
         [],
         {"weld": "meshcheck", "weld-tolerance": "pymeshlab"},
     ),
@@ -412,7 +412,8 @@ def test_manifold_engine_collapses_a_zero_area_face(tmp_path) -> None:
     code, report = run(
         str(ROOT / "fixtures" / "zero_area_face.obj"), "-o", str(out), "--engine", "manifold"
     )
-    assert code == 0 and report["proof"]["fixed"] == ["MC501"]
+    # the zero-area face's middle vertex touched the face across: MC504 goes with it
+    assert code == 0 and report["proof"]["fixed"] == ["MC501", "MC504"]
     step = next(s for s in report["steps"] if s["name"] == "manifold-cleanup")
     assert step["status"] == "applied"
 

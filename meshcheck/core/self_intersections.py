@@ -1,0 +1,815 @@
+"""Self-intersections: face pairs whose closed triangles meet other than along what they share.
+
+The convention is the one of CGAL's self-intersection test (the one behind Thingi10K's
+published counts). For an unordered pair of faces:
+
+- sharing no vertex index: counted if the closed triangles meet at all (touching counts);
+- sharing one vertex index v: counted if they meet anywhere but v;
+- sharing an edge (two indices): counted iff coplanar with the third vertices strictly on the
+  same side of the shared edge (the faces fold onto each other);
+- the same three indices: counted.
+
+"Sharing" is by vertex index (positions are welded upstream). Every decision uses exact
+predicates (`meshcheck.core.predicates`), so no count depends on rounding.
+
+Broad phase: a hierarchy of uniform grids over the faces' bounding boxes. A face lives on the
+level whose cells are about as big as its box (it covers at most ~8 cells there); a pair is
+looked for on the coarser level of its two faces, in the one cell holding the low corner of the
+intersection of their boxes, so it is seen once without any global de-duplication. Candidate
+pairs are generated and tested in bounded chunks (numpy) or never stored at all (numba), so
+memory stays bounded however the faces overlap — a giant face or all faces in one cell are
+slow (the pairs are real candidates) but never blow up memory.
+
+Narrow phase: two closed non-degenerate triangles meet iff an edge of one meets the other;
+the tests below are specialised per number of shared indices (see `_narrow`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from meshcheck.core import predicates as pr
+
+IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: from this many faces `use_kernels=None` takes the numba path (when numba imports)
+KERNEL_MIN_FACES = 20_000
+#: candidate pairs generated and tested at once on the numpy path (bounds its memory)
+CHUNK_PAIRS = 1 << 20
+#: faces whose cell entries are generated at once
+CHUNK_FACES = 1 << 18
+#: base cell size: this quantile of the faces' largest box extents
+CELL_QUANTILE = 0.9
+#: the finest cells are at least this fraction of the mesh's extent (keeps cell ids in int64)
+MIN_CELL_FRACTION = 2.0**-40
+
+_H1 = np.uint64(0x9E3779B97F4A7C15)
+_H2 = np.uint64(0xC2B2AE3D27D4EB4F)
+_H3 = np.uint64(0x165667B19E3779F9)
+_KEY_MASK = np.uint64((1 << 62) - 1)
+
+
+def self_intersecting_pairs(
+    vertices: NDArray[Any],
+    faces: NDArray[Any],
+    group: NDArray[Any] | None = None,
+    use_kernels: bool | None = None,
+) -> IntArray:
+    """(P, 2) int64 array of unordered pairs (i < j), sorted lexicographically, unique.
+
+    `vertices` (V, 3) finite floats, `faces` (F, 3) vertex indices (welded). With `group`
+    (F,) each triangle belongs to a polygon: triangles of one group are never paired and the
+    pairs are of group ids; without it group = face id. Faces with a repeated index and faces
+    whose three points are exactly collinear take no part: zero-area faces are reported by
+    another check and bound no area. `use_kernels` picks the numba path (None: for
+    `KERNEL_MIN_FACES` faces or more, when numba imports); both paths give the same answer.
+    """
+    V = np.ascontiguousarray(np.asarray(vertices, dtype=np.float64).reshape(-1, 3))
+    F = np.ascontiguousarray(np.asarray(faces, dtype=np.int64).reshape(-1, 3))
+    n_faces = len(F)
+    if group is None:
+        g = np.arange(n_faces, dtype=np.int64)
+    else:
+        g = np.ascontiguousarray(np.asarray(group, dtype=np.int64).reshape(-1))
+        if len(g) != n_faces:
+            raise ValueError(f"group has {len(g)} entries for {n_faces} faces")
+    if n_faces and (F.min() < 0 or F.max() >= len(V)):
+        raise ValueError("face index out of range")
+    empty = np.zeros((0, 2), dtype=np.int64)
+    want = use_kernels if use_kernels is not None else n_faces >= KERNEL_MIN_FACES
+    kernels = _kernels() if want else None
+    mesh = _prepare(V, F, g, kernels)
+    if mesh is None:
+        return empty
+    found: list[IntArray] = []
+    for level in np.unique(mesh.level):
+        ent = _level_entries(mesh, int(level), kernels)
+        if kernels is not None:
+            found.extend(_kernel_level(kernels, mesh, ent))
+        else:
+            for rows, partners in _candidate_chunks(ent):
+                fa = ent.face[rows]
+                fb = ent.face[partners]
+                keep = _broad_filter(mesh, ent, fa, fb, ent.key[rows])
+                fa, fb = fa[keep], fb[keep]
+                hit = _narrow(mesh, fa, fb)
+                found.append(np.stack([fa[hit], fb[hit]], axis=1))
+    pairs = np.concatenate(found) if found else empty
+    return _group_pairs(mesh.grp[pairs[:, 0]], mesh.grp[pairs[:, 1]])
+
+
+def self_intersection_summary(pairs: NDArray[Any], n_groups: int) -> tuple[int, IntArray]:
+    """(number of pairs, sorted unique ids appearing in any pair) for a report."""
+    p = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    ids = np.unique(p)
+    if len(ids) and (ids[0] < 0 or ids[-1] >= n_groups):
+        raise ValueError("pair id out of range")
+    return len(p), ids
+
+
+# --------------------------------------------------------------------------- preparation
+
+
+@dataclass
+class _Mesh:
+    """The faces that take part (renumbered 0..K-1) and what the tests need of them."""
+
+    idx: IntArray  # (K, 3) vertex indices
+    pos: FloatArray  # (K, 3, 3) vertex positions (power-of-two scaled, exact)
+    box: FloatArray  # (K, 6) lo xyz, hi xyz
+    boxT: FloatArray  # (6, K) the same, one row per coordinate (for whole-array gathers)
+    planes: FloatArray  # (K, 10) predicates.plane_terms
+    planesT: FloatArray  # (10, K) the same, one row per term
+    posflat: FloatArray  # (3K, 3) pos, row 3f + i = corner i of face f
+    axis: NDArray[np.int8]  # (K,) axis dropped by the face's exact 2D projection
+    orient: NDArray[np.int8]  # (K,) exact sign of the face's orientation in that projection
+    grp: IntArray  # (K,) group id
+    level: IntArray  # (K,) grid level
+    origin: FloatArray  # (3,) low corner of all boxes
+    cell: float  # cell size of level 0
+
+
+def _scaled(V: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(V for the tests, V for the boxes), both V times 2^-e with max |V| in [2^(e-1), 2^e).
+
+    Orientation signs are invariant under an exact power-of-two scaling, which keeps
+    ordinary meshes of any unit well inside the filters' range guard; where the scaling
+    would round (coordinates spanning ~600 orders of magnitude) the tests keep V as is. The
+    boxes only need a monotone image of V (overlapping boxes stay overlapping), so they are
+    always scaled: the grid arithmetic then never overflows."""
+    if V.size == 0:
+        return V, V
+    m = float(np.abs(V).max())
+    if m == 0.0:
+        return V, V
+    e = int(np.frexp(m)[1])
+    with np.errstate(all="ignore"):
+        S = np.ldexp(V, -e)
+        exact = np.array_equal(np.ldexp(S, e), V)
+    return (S if exact else V), S
+
+
+def _proj_cols(axis: NDArray[Any]) -> IntArray:
+    """Coordinates kept when dropping `axis`: (axis + 1, axis + 2) mod 3, which makes the
+    projected orient2d equal to component `axis` of the normal (b - a) x (c - a)."""
+    return (np.asarray(axis, dtype=np.int64)[:, None] + np.array([1, 2])) % 3
+
+
+def _face_axes(P: FloatArray, planes: FloatArray) -> tuple[NDArray[np.int8], NDArray[np.int8]]:
+    """Per face: the axis to drop and the exact sign of the normal along it (0 = degenerate).
+
+    The projected orient2d dropping axis k is computed by exactly the floating-point
+    operations that gave n~_k in `plane_terms` (same differences, same products), with
+    permanent perm_k, and the plane guard is stricter than orient2d's: so the orient2d filter
+    verdict is read off the plane terms for free. The axis is the best conditioned one the
+    filter decides; faces it cannot decide (collinear or nearly so) go to exact arithmetic."""
+    n = planes[:, 3:6]
+    perm = planes[:, 6:9]
+    decided = (planes[:, 9:10] != 0.0) & ((np.abs(n) > pr.O2_ERR * perm) | (perm == 0.0))
+    score = np.where(decided & (n != 0.0), np.abs(n), -1.0)
+    axis = np.argmax(score, axis=1)
+    rows = np.arange(len(P))
+    best = n[rows, axis]
+    orient = ((best > 0.0).view(np.int8) - (best < 0.0).view(np.int8)).astype(np.int8)
+    orient[score[rows, axis] < 0.0] = 0
+    axis = axis.astype(np.int8)
+    _exact_axes(P, axis, orient)
+    return axis, orient
+
+
+def _exact_axes(P: FloatArray, axis: NDArray[np.int8], orient: NDArray[np.int8]) -> None:
+    """Decide exactly the faces whose `orient` is still 0 (in place; stays 0 if degenerate)."""
+    todo = np.flatnonzero(orient == 0)
+    if len(todo):
+        ex = np.zeros((len(todo), 3), dtype=np.int8)
+        Q = P[todo]
+        for ax in range(3):
+            c = [(ax + 1) % 3, (ax + 2) % 3]
+            ex[:, ax] = pr.orient2d(Q[:, 0][:, c], Q[:, 1][:, c], Q[:, 2][:, c])
+        first = np.argmax(ex != 0, axis=1)
+        axis[todo] = first
+        orient[todo] = ex[np.arange(len(todo)), first]  # 0 where all three are 0
+
+
+def _min3(P: FloatArray) -> FloatArray:
+    return np.minimum(np.minimum(P[:, 0], P[:, 1]), P[:, 2])
+
+
+def _max3(P: FloatArray) -> FloatArray:
+    return np.maximum(np.maximum(P[:, 0], P[:, 1]), P[:, 2])
+
+
+def _prepare(
+    V: FloatArray, F: IntArray, g: IntArray, kernels: ModuleType | None = None
+) -> _Mesh | None:
+    V, Vbox = _scaled(V)
+    distinct = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 0] != F[:, 2])
+    if not distinct.all():
+        F, g = F[distinct], g[distinct]
+    P = V[F]
+    Pbox = P if Vbox is V else Vbox[F]
+    if kernels is not None:
+        planes, axis, orient, box = kernels.face_terms(P, Pbox)
+        _exact_axes(P, axis, orient)
+    else:
+        planes = pr.plane_terms(P[:, 0], P[:, 1], P[:, 2]).packed
+        axis, orient = _face_axes(P, planes)
+        box = np.empty((len(F), 6), dtype=np.float64)
+        box[:, 0:3] = _min3(Pbox)
+        box[:, 3:6] = _max3(Pbox)
+    ok = orient != 0
+    if ok.sum() < 2:
+        return None
+    if not ok.all():
+        F, g, P, planes, axis, orient, box = (x[ok] for x in (F, g, P, planes, axis, orient, box))
+    lo, hi = box[:, 0:3], box[:, 3:6]
+    ext = _max3(hi - lo)
+    origin = lo.min(axis=0)
+    span = float((hi.max(axis=0) - origin).max())
+    cell = float(np.quantile(ext, CELL_QUANTILE))
+    cell = max(cell, span * MIN_CELL_FRACTION)
+    if not cell > 0.0:  # every box collapsed to a point by the (monotone) box scaling
+        cell = 1.0
+    with np.errstate(divide="ignore"):
+        level = np.maximum(np.ceil(np.log2(ext / cell)), 0.0).astype(np.int64)
+    return _Mesh(
+        idx=np.ascontiguousarray(F),
+        pos=np.ascontiguousarray(P),
+        box=np.ascontiguousarray(box),
+        boxT=np.ascontiguousarray(box.T),
+        planes=np.ascontiguousarray(planes),
+        planesT=np.ascontiguousarray(planes.T),
+        posflat=np.ascontiguousarray(P).reshape(-1, 3),
+        axis=np.ascontiguousarray(axis),
+        orient=np.ascontiguousarray(orient),
+        grp=np.ascontiguousarray(g),
+        level=level,
+        origin=origin,
+        cell=cell,
+    )
+
+
+# --------------------------------------------------------------------------- broad phase
+
+
+@dataclass
+class _Entries:
+    """(cell, face) entries of one grid level, sorted by cell, natives first in each cell."""
+
+    key: IntArray
+    face: IntArray
+    native: BoolArray
+    starts: IntArray  # bucket (cell) start offsets, plus len(key) at the end
+    inv: float  # 1 / cell size of this level
+    dims: tuple[int, int, int]
+    linear: bool  # keys are exact cell numbers (else hashed: buckets may merge cells)
+    origin: FloatArray
+
+
+def _cell_coords(x: FloatArray, origin: FloatArray, inv: float) -> IntArray:
+    """Cell coordinates: monotone in x, so a box's cells are those between its corners'."""
+    return np.floor((x - origin) * inv).astype(np.int64)
+
+
+def _keys(c: IntArray, dims: tuple[int, int, int], linear: bool) -> IntArray:
+    ix, iy, iz = c[..., 0], c[..., 1], c[..., 2]
+    if linear:
+        return ix + dims[0] * (iy + dims[1] * iz)
+    h = (ix.astype(np.uint64) * _H1) ^ (iy.astype(np.uint64) * _H2) ^ (iz.astype(np.uint64) * _H3)
+    h ^= h >> np.uint64(29)
+    h *= _H2
+    h ^= h >> np.uint64(32)
+    return (h & _KEY_MASK).astype(np.int64)
+
+
+def _face_entries(
+    box: FloatArray,
+    sel: IntArray,
+    origin: FloatArray,
+    inv: float,
+    dims: tuple[int, int, int],
+    linear: bool,
+) -> tuple[IntArray, IntArray]:
+    """(keys, faces) of every cell that the boxes of faces `sel` cover."""
+    c0 = _cell_coords(box[sel, 0:3], origin, inv)
+    c1 = _cell_coords(box[sel, 3:6], origin, inv)
+    span = c1 - c0 + 1
+    cnt = span.prod(axis=1)
+    face = np.repeat(sel, cnt)
+    first = np.repeat(np.cumsum(cnt) - cnt, cnt)
+    local = np.arange(len(face), dtype=np.int64) - first
+    sx = np.repeat(span[:, 0], cnt)
+    sy = np.repeat(span[:, 1], cnt)
+    c = np.repeat(c0, cnt, axis=0)
+    c[:, 0] += local % sx
+    c[:, 1] += (local // sx) % sy
+    c[:, 2] += local // (sx * sy)
+    return _keys(c, dims, linear), face
+
+
+def _level_entries(mesh: _Mesh, level: int, kernels: ModuleType | None = None) -> _Entries:
+    """Entries of the faces native to `level`, plus those of finer faces in the same cells.
+
+    With `kernels` (and exact cell numbers) the entries are generated and sorted by the
+    compiled equivalents: the order within a bucket may differ, which changes nothing."""
+    inv = 1.0 / (mesh.cell * 2.0**level)
+    hi = mesh.box[:, 3:6].max(axis=0)
+    top = _cell_coords(hi[None, :], mesh.origin, inv)[0] + 1
+    dims = (int(top[0]), int(top[1]), int(top[2]))
+    linear = dims[0] * dims[1] * dims[2] < (1 << 62)
+    native_faces = np.flatnonzero(mesh.level == level)
+    finer_faces = np.flatnonzero(mesh.level < level)
+    keys: list[IntArray] = []
+    faces: list[IntArray] = []
+    compiled = kernels is not None and linear
+    dims_arr = np.array(dims, dtype=np.int64)
+
+    def entries(sel: IntArray) -> tuple[IntArray, IntArray]:
+        if compiled:
+            assert kernels is not None
+            k, f = kernels.cell_entries(mesh.box, sel, mesh.origin, inv, dims_arr, linear)
+            return k, f
+        return _face_entries(mesh.box, sel, mesh.origin, inv, dims, linear)
+
+    for s in range(0, len(native_faces), CHUNK_FACES):
+        k, f = entries(native_faces[s : s + CHUNK_FACES])
+        keys.append(k)
+        faces.append(f)
+    n_native = sum(len(k) for k in keys)
+    if len(finer_faces):
+        occupied = np.unique(np.concatenate(keys))
+        for s in range(0, len(finer_faces), CHUNK_FACES):
+            k, f = entries(finer_faces[s : s + CHUNK_FACES])
+            pos = np.minimum(np.searchsorted(occupied, k), len(occupied) - 1)
+            hit = occupied[pos] == k
+            keys.append(k[hit])
+            faces.append(f[hit])
+    key = np.concatenate(keys)
+    face = np.concatenate(faces)
+    finer = np.ones(len(key), dtype=np.int64)
+    finer[:n_native] = 0
+    if compiled:
+        assert kernels is not None
+        order = kernels.radix_order(key * 2 + finer)
+    elif linear:
+        order = np.argsort(key * 2 + finer)
+    else:
+        # merged cells: a face may cover two cells of one bucket; keep one entry per bucket
+        order = np.lexsort((face, finer, key))
+        k2, f2 = key[order], face[order]
+        dup = np.zeros(len(order), dtype=bool)
+        dup[1:] = (k2[1:] == k2[:-1]) & (f2[1:] == f2[:-1])
+        order = order[~dup]
+    key, face, finer = key[order], face[order], finer[order]
+    starts = np.flatnonzero(np.diff(key)) + 1
+    starts = np.concatenate([[0], starts, [len(key)]]).astype(np.int64)
+    return _Entries(key, face, finer == 0, starts, inv, dims, linear, mesh.origin)
+
+
+def _candidate_chunks(ent: _Entries) -> Iterator[tuple[IntArray, IntArray]]:
+    """(row, partner) entry positions of the same bucket, row native and partner after it,
+    at most `CHUNK_PAIRS` at a time."""
+    sizes = np.diff(ent.starts)
+    end = np.repeat(ent.starts[1:], sizes)
+    counts = np.where(ent.native, end - np.arange(len(end)) - 1, 0)
+    cum = np.cumsum(counts)
+    total = int(cum[-1]) if len(cum) else 0
+    for t0 in range(0, total, CHUNK_PAIRS):
+        t1 = min(total, t0 + CHUNK_PAIRS)
+        r0 = int(np.searchsorted(cum, t0, side="right"))
+        r1 = int(np.searchsorted(cum, t1 - 1, side="right"))
+        rows = np.arange(r0, r1 + 1)
+        start = cum[rows] - counts[rows]
+        lo = np.maximum(start, t0)
+        n = np.minimum(cum[rows], t1) - lo
+        rr = np.repeat(rows, n)
+        off = np.arange(t1 - t0) - np.repeat(np.cumsum(n) - n, n) + np.repeat(lo - start, n)
+        yield rr, rr + 1 + off
+
+
+def _broad_filter(
+    mesh: _Mesh, ent: _Entries, fa: IntArray, fb: IntArray, bucket: IntArray
+) -> IntArray:
+    """Positions of the pairs with closed boxes overlapping, different groups, and whose
+    bucket holds the low corner of the boxes' intersection (so each is tested exactly once)."""
+    A = np.take(mesh.boxT, fa, axis=1)
+    B = np.take(mesh.boxT, fb, axis=1)
+    keep = (A[0] <= B[3]) & (B[0] <= A[3])
+    keep &= (A[1] <= B[4]) & (B[1] <= A[4])
+    keep &= (A[2] <= B[5]) & (B[2] <= A[5])
+    sel = np.flatnonzero(keep)
+    A, B = A[:, sel], B[:, sel]
+    corner = np.maximum(A[0:3], B[0:3]).T
+    ok = mesh.grp[fa[sel]] != mesh.grp[fb[sel]]
+    ok &= _keys(_cell_coords(corner, ent.origin, ent.inv), ent.dims, ent.linear) == bucket[sel]
+    return sel[ok]
+
+
+# --------------------------------------------------------------------------- narrow phase
+#
+# Signs are int8 arrays; the filter-only helpers (`_plane_f`, `_o2_f`) return UNDECIDED (2)
+# where the filter cannot decide. Each class first looks for a *certificate* that the pair
+# does not count using decided filter signs only — one face strictly on one side of the
+# other's plane, or the two faces disjoint in a 2D projection (a common point would project
+# to a common point) — and only the rest is decided with exact signs. The certificates matter:
+# the two triangles of a planar quad are coplanar up to rounding, so their neighbours see
+# many near-zero orientations that need no exact value.
+
+UNDECIDED = 2
+
+
+def _rows(mesh: _Mesh, f: IntArray) -> FloatArray:
+    """Plane terms of faces f as an (n, 10) array with contiguous columns."""
+    return np.take(mesh.planesT, f, axis=1).T
+
+
+def _plane_f(mesh: _Mesh, f: NDArray[Any], p: FloatArray) -> NDArray[np.int8]:
+    """Filtered orient3d(face f, p): -1, 0, 1 or UNDECIDED (f: face ids or their `_rows`)."""
+    rows = _rows(mesh, f) if f.ndim == 1 else f
+    sign, decided = pr.plane_filter(rows, p)
+    sign[~decided] = UNDECIDED
+    return sign
+
+
+def _plane_exact(
+    mesh: _Mesh, f: IntArray, p: FloatArray, s: NDArray[np.int8] | None = None
+) -> NDArray[np.int8]:
+    """Exact orient3d(face f, p), reusing the decided entries of filtered signs `s`."""
+    s = _plane_f(mesh, f, p) if s is None else s.copy()
+    todo = np.flatnonzero(s == UNDECIDED)
+    if len(todo):
+        pr.FALLBACK_COUNT["orient3d"] += len(todo)
+        q = mesh.pos[f[todo]]
+        s[todo] = pr.orient3d_exact(q[:, 0], q[:, 1], q[:, 2], p[todo])
+    return s
+
+
+def _project(x: FloatArray, cols: IntArray) -> FloatArray:
+    return np.take_along_axis(x, cols, axis=1)
+
+
+def _o2(a: FloatArray, b: FloatArray, c: FloatArray, cols: IntArray) -> NDArray[np.int8]:
+    """Exact orient2d of 3D points projected on coordinates `cols` (n, 2)."""
+    return pr.orient2d(_project(a, cols), _project(b, cols), _project(c, cols))
+
+
+def _o2_f(a: FloatArray, b: FloatArray, c: FloatArray, cols: IntArray) -> NDArray[np.int8]:
+    """Filtered orient2d of projected points: -1, 0, 1 or UNDECIDED."""
+    sign, decided = pr.orient2d_filter(_project(a, cols), _project(b, cols), _project(c, cols))
+    sign[~decided] = UNDECIDED
+    return sign
+
+
+def _weak_same(x: NDArray[np.int8], y: NDArray[np.int8], z: NDArray[np.int8]) -> BoolArray:
+    return ((x >= 0) & (y >= 0) & (z >= 0)) | ((x <= 0) & (y <= 0) & (z <= 0))
+
+
+def _strict_same(*s: NDArray[np.int8]) -> BoolArray:
+    """All equal to 1 or all equal to -1 (UNDECIDED entries never qualify)."""
+    pos = s[0] == 1
+    neg = s[0] == -1
+    for x in s[1:]:
+        pos &= x == 1
+        neg &= x == -1
+    return pos | neg
+
+
+def _outside(o: NDArray[np.int8], s: NDArray[np.int8]) -> BoolArray:
+    """Decided and strictly outside an edge of a face of orientation o."""
+    return (s != UNDECIDED) & (o * s < 0)
+
+
+def _seg_tri_2d(
+    p: FloatArray,
+    q: FloatArray,
+    t: list[FloatArray],
+    o: NDArray[np.int8],
+    cols: IntArray,
+    o2: Any = None,
+) -> BoolArray:
+    """Closed segment pq meets closed triangle t in the projection `cols` (o = the
+    triangle's orientation there). With filtered signs (o2=_o2_f) True means "maybe".
+
+    Separating axes of a segment and a triangle are the triangle's edge normals and the
+    segment's normal: disjoint iff both endpoints are strictly outside one edge, or the
+    three corners are strictly on one side of the segment's line. (With o = 0, a triangle
+    degenerate in the projection, edges never separate: the answer stays a sound "maybe".)"""
+    o2 = _o2 if o2 is None else o2
+    sep = np.zeros(len(p), dtype=bool)
+    for i in range(3):
+        u, w = t[i], t[(i + 1) % 3]
+        sep |= _outside(o, o2(u, w, p, cols)) & _outside(o, o2(u, w, q, cols))
+    sep |= _strict_same(o2(p, q, t[0], cols), o2(p, q, t[1], cols), o2(p, q, t[2], cols))
+    return ~sep
+
+
+def _tri_tri_2d(
+    A: list[FloatArray],
+    oa: NDArray[np.int8],
+    B: list[FloatArray],
+    ob: NDArray[np.int8],
+    cols: IntArray,
+    o2: Any = None,
+) -> BoolArray:
+    """Closed triangles meet in the projection: no edge of either has the other strictly
+    outside (separating axes of two triangles are their edge normals)."""
+    o2 = _o2 if o2 is None else o2
+    sep = np.zeros(len(oa), dtype=bool)
+    for S, o, T in ((A, oa, B), (B, ob, A)):
+        for i in range(3):
+            u, w = S[i], S[(i + 1) % 3]
+            out = np.ones(len(oa), dtype=bool)
+            for x in T:
+                out &= _outside(o, o2(u, w, x, cols))
+            sep |= out
+    return ~sep
+
+
+def _narrow(mesh: _Mesh, fa: IntArray, fb: IntArray) -> BoolArray:
+    """Which candidate pairs (boxes overlap, groups differ) count as intersecting."""
+    n = len(fa)
+    hit = np.zeros(n, dtype=bool)
+    if n == 0:
+        return hit
+    ia = np.take(mesh.idx, fa, axis=0)
+    ib = np.take(mesh.idx, fb, axis=0)
+    # in_b[i]: vertex i of a is a vertex of b; in_a[j]: vertex j of b is one of a
+    in_b = [
+        (ia[:, i] == ib[:, 0]) | (ia[:, i] == ib[:, 1]) | (ia[:, i] == ib[:, 2]) for i in range(3)
+    ]
+    in_a = [
+        (ib[:, j] == ia[:, 0]) | (ib[:, j] == ia[:, 1]) | (ib[:, j] == ia[:, 2]) for j in range(3)
+    ]
+    shared = in_b[0].view(np.int8) + in_b[1].view(np.int8) + in_b[2].view(np.int8)
+    hit[shared == 3] = True
+    for k, fn in ((2, _narrow_edge), (1, _narrow_vertex), (0, _narrow_apart)):
+        sel = np.flatnonzero(shared == k)
+        if len(sel):
+            # position in a (in b) of the vertex the other face lacks (edge) / has (vertex)
+            want = k == 1
+            ja = np.where(in_b[0][sel] == want, 0, np.where(in_b[1][sel] == want, 1, 2))
+            jb = np.where(in_a[0][sel] == want, 0, np.where(in_a[1][sel] == want, 1, 2))
+            hit[sel] = fn(mesh, fa[sel], fb[sel], ja, jb)
+    return hit
+
+
+def _corner(mesh: _Mesh, f: IntArray, j: IntArray | int) -> FloatArray:
+    """Corner j (mod 3) of faces f, (n, 3)."""
+    return np.take(mesh.posflat, 3 * f + np.remainder(j, 3), axis=0)
+
+
+def _narrow_edge(mesh: _Mesh, fa: IntArray, fb: IntArray, na: IntArray, nb: IntArray) -> BoolArray:
+    """Shared edge uw, a's third vertex a3 (position na), b's b3: counted iff coplanar and a3,
+    b3 strictly on one side of uw. (Not coplanar: the planes meet along uw only; coplanar
+    on opposite sides: the faces meet along uw only.)
+
+    Certificate: in a's projection, b3 not on a3's side of uw (decided) — then either the
+    faces are not coplanar or they are and lie on opposite sides."""
+    u = _corner(mesh, fa, na + 1)
+    w = _corner(mesh, fa, na + 2)  # (u, w, a3) is a rotation of a: orientation orient[fa]
+    b3 = _corner(mesh, fb, nb)
+    cols = _proj_cols(mesh.axis[fa])
+    side = _o2_f(u, w, b3, cols)
+    hit = np.zeros(len(fa), dtype=bool)
+    todo = np.flatnonzero((side == UNDECIDED) | (side == mesh.orient[fa]))
+    if len(todo):
+        f = fa[todo]
+        cop = np.flatnonzero(_plane_exact(mesh, f, b3[todo]) == 0)
+        if len(cop):
+            t = todo[cop]
+            hit[t] = _o2(u[t], w[t], b3[t], cols[t]) == mesh.orient[fa[t]]
+    return hit
+
+
+def _narrow_vertex(
+    mesh: _Mesh, fa: IntArray, fb: IntArray, ja: IntArray, jb: IntArray
+) -> BoolArray:
+    """Shared vertex v, faces (v, a1, a2) and (v, b1, b2): counted iff a1a2 meets face b or
+    b1b2 meets face a. (The two faces' intersection is convex and contains v; a point of it
+    other than v lies on a ray from v, and the nearer of the two faces' exit points along
+    that ray — on a1a2 or on b1b2 — lies in the other face.)"""
+    n = len(fa)
+    v = _corner(mesh, fa, ja)
+    a1, a2 = _corner(mesh, fa, ja + 1), _corner(mesh, fa, ja + 2)
+    b1, b2 = _corner(mesh, fb, jb + 1), _corner(mesh, fb, jb + 2)
+    hit = np.zeros(n, dtype=bool)
+    # a1, a2 strictly on one side of plane b: face a meets plane b at v only (and vice versa)
+    rows_a, rows_b = _rows(mesh, fa), _rows(mesh, fb)
+    sa1, sa2 = _plane_f(mesh, rows_b, a1), _plane_f(mesh, rows_b, a2)
+    sb1, sb2 = _plane_f(mesh, rows_a, b1), _plane_f(mesh, rows_a, b2)
+    rest = np.flatnonzero(~(_strict_same(sa1, sa2) | _strict_same(sb1, sb2)))
+    if len(rest) == 0:
+        return hit
+    unsure = (sa1[rest] == UNDECIDED) | (sa2[rest] == UNDECIDED)
+    unsure |= (sb1[rest] == UNDECIDED) | (sb2[rest] == UNDECIDED)
+    u = rest[unsure]
+    if len(u):
+        # certificate: disjoint but for v in face a's projection
+        cols = _proj_cols(mesh.axis[fa[u]])
+        ob = _o2_f(v[u], b1[u], b2[u], cols)
+        ob[ob == UNDECIDED] = 0
+        maybe = _seg_tri_2d(a1[u], a2[u], [v[u], b1[u], b2[u]], ob, cols, _o2_f)
+        maybe |= _seg_tri_2d(b1[u], b2[u], [v[u], a1[u], a2[u]], mesh.orient[fa[u]], cols, _o2_f)
+        rest = np.concatenate([rest[~unsure], u[maybe]])
+        rest.sort()
+    if len(rest) == 0:
+        return hit
+    f, g = fa[rest], fb[rest]
+    sa1 = _plane_exact(mesh, g, a1[rest], sa1[rest])
+    sa2 = _plane_exact(mesh, g, a2[rest], sa2[rest])
+    sb1 = _plane_exact(mesh, f, b1[rest], sb1[rest])
+    sb2 = _plane_exact(mesh, f, b2[rest], sb2[rest])
+    keep = ~(_strict_same(sa1, sa2) | _strict_same(sb1, sb2))
+    rest, sa1, sa2 = rest[keep], sa1[keep], sa2[keep]
+    cop = rest[(sa1 == 0) & (sa2 == 0)]
+    cross = rest[(sa1 != 0) | (sa2 != 0)]
+    if len(cross):
+        # both opposite edges cross the other plane at one point: is it inside the face?
+        V, A1, A2, B1, B2 = v[cross], a1[cross], a2[cross], b1[cross], b2[cross]
+        w2 = pr.orient3d(A1, A2, B1, B2)
+        h = _weak_same(pr.orient3d(A1, A2, V, B1), w2, pr.orient3d(A1, A2, B2, V))
+        t = np.flatnonzero(~h)
+        if len(t):
+            h[t] = _weak_same(
+                pr.orient3d(B1[t], B2[t], V[t], A1[t]),
+                w2[t],
+                pr.orient3d(B1[t], B2[t], A2[t], V[t]),
+            )
+        hit[cross] = h
+    if len(cop):
+        f = fa[cop]
+        cols = _proj_cols(mesh.axis[f])
+        V, A1, A2, B1, B2 = v[cop], a1[cop], a2[cop], b1[cop], b2[cop]
+        ob = _o2(V, B1, B2, cols)  # orientation of face b in face a's projection
+        h = _seg_tri_2d(A1, A2, [V, B1, B2], ob, cols)
+        t = np.flatnonzero(~h)
+        if len(t):
+            h[t] = _seg_tri_2d(B1[t], B2[t], [V[t], A1[t], A2[t]], mesh.orient[f[t]], cols[t])
+        hit[cop] = h
+    return hit
+
+
+def _narrow_apart(mesh: _Mesh, fa: IntArray, fb: IntArray, ja: IntArray, jb: IntArray) -> BoolArray:
+    """No shared vertex: counted iff the closed triangles meet.
+
+    Not coplanar: the faces meet iff an edge of one that crosses the other's plane at a single
+    point crosses it inside the other face (an edge lying in the other plane needs no test: its
+    endpoints are met by the adjacent edges). Coplanar: 2D separating axes."""
+    n = len(fa)
+    hit = np.zeros(n, dtype=bool)
+    A = [_corner(mesh, fa, i) for i in range(3)]
+    B = [_corner(mesh, fb, i) for i in range(3)]
+    rows = _rows(mesh, fa)
+    s2 = [_plane_f(mesh, rows, B[j]) for j in range(3)]  # b's corners vs plane a
+    rest = np.flatnonzero(~_strict_same(*s2))
+    if len(rest) == 0:
+        return hit
+    s2 = [s[rest] for s in s2]
+    rows = _rows(mesh, fb[rest])
+    s1 = [_plane_f(mesh, rows, A[i][rest]) for i in range(3)]  # a's corners vs plane b
+    keep = ~_strict_same(*s1)
+    rest, s1, s2 = rest[keep], [s[keep] for s in s1], [s[keep] for s in s2]
+    unsure = np.zeros(len(rest), dtype=bool)
+    for s in (*s1, *s2):
+        unsure |= s == UNDECIDED
+    if unsure.any():
+        # certificate: disjoint in face a's projection
+        u = rest[unsure]
+        cols = _proj_cols(mesh.axis[fa[u]])
+        a = [x[u] for x in A]
+        b = [x[u] for x in B]
+        ob = _o2_f(b[0], b[1], b[2], cols)
+        ob[ob == UNDECIDED] = 0
+        drop = unsure.copy()
+        drop[unsure] = ~_tri_tri_2d(a, mesh.orient[fa[u]], b, ob, cols, _o2_f)
+        rest, s1, s2 = rest[~drop], [s[~drop] for s in s1], [s[~drop] for s in s2]
+    if len(rest) == 0:
+        return hit
+    s2 = [_plane_exact(mesh, fa[rest], B[j][rest], s2[j]) for j in range(3)]
+    s1 = [_plane_exact(mesh, fb[rest], A[i][rest], s1[i]) for i in range(3)]
+    keep = ~(_strict_same(*s1) | _strict_same(*s2))
+    rest, s1, s2 = rest[keep], [s[keep] for s in s1], [s[keep] for s in s2]
+    cop_mask = (s2[0] == 0) & (s2[1] == 0) & (s2[2] == 0)
+    cross = rest[~cop_mask]
+    if len(cross):
+        c1 = [s[~cop_mask] for s in s1]
+        c2 = [s[~cop_mask] for s in s2]
+        a = [x[cross] for x in A]
+        b = [x[cross] for x in B]
+        # W[i][j] = orient3d(edge i of b, edge j of a)  (= orient3d(edge j of a, edge i of b))
+        W = [
+            [pr.orient3d(b[i], b[(i + 1) % 3], a[j], a[(j + 1) % 3]) for j in range(3)]
+            for i in range(3)
+        ]
+        h = np.zeros(len(cross), dtype=bool)
+        for i in range(3):
+            p, q = c2[i], c2[(i + 1) % 3]
+            transversal = (p * q <= 0) & ((p != 0) | (q != 0))
+            h |= transversal & _weak_same(W[i][0], W[i][1], W[i][2])
+            p, q = c1[i], c1[(i + 1) % 3]
+            transversal = (p * q <= 0) & ((p != 0) | (q != 0))
+            h |= transversal & _weak_same(W[0][i], W[1][i], W[2][i])
+        hit[cross] = h
+    cop = rest[cop_mask]
+    if len(cop):
+        f = fa[cop]
+        cols = _proj_cols(mesh.axis[f])
+        a = [x[cop] for x in A]
+        b = [x[cop] for x in B]
+        ob = _o2(b[0], b[1], b[2], cols)
+        hit[cop] = _tri_tri_2d(a, mesh.orient[f], b, ob, cols)
+    return hit
+
+
+# --------------------------------------------------------------------------- output
+
+
+def _group_pairs(ga: IntArray, gb: IntArray) -> IntArray:
+    lo = np.minimum(ga, gb)
+    hi = np.maximum(ga, gb)
+    if len(lo) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    if lo.min() >= 0 and hi.max() < (1 << 31):
+        key = np.unique(lo * (1 << 31) + hi)
+        return np.stack([key >> 31, key & ((1 << 31) - 1)], axis=1).astype(np.int64)
+    return np.unique(np.stack([lo, hi], axis=1), axis=0).astype(np.int64)
+
+
+# --------------------------------------------------------------------------- numba path
+
+_kernel_module: ModuleType | None = None
+_kernel_tried = False
+
+
+def _kernels() -> ModuleType | None:
+    """The compiled kernels, or None when numba does not import (loaded once, lazily)."""
+    global _kernel_module, _kernel_tried
+    if not _kernel_tried:
+        _kernel_tried = True
+        try:
+            from meshcheck.core import _numba_self_intersections as mod
+
+            _kernel_module = mod
+        except Exception:  # numba missing or unable to compile here: numpy path
+            _kernel_module = None
+    return _kernel_module
+
+
+def _kernel_level(kernels: ModuleType, mesh: _Mesh, ent: _Entries) -> list[IntArray]:
+    """Candidate pairs of one level through the compiled broad + narrow phase; the pairs it
+    cannot decide with the filters alone go through the exact numpy narrow phase."""
+    n_buckets = len(ent.starts) - 1
+    if n_buckets <= 0:
+        return []
+    workers = max(1, min(os.cpu_count() or 1, 8))
+    sizes = np.diff(ent.starts).astype(np.float64)
+    work = np.cumsum(sizes * sizes)
+    cuts = np.searchsorted(work, work[-1] * np.arange(1, workers) / workers)
+    bounds = np.unique(np.concatenate([[0], cuts, [n_buckets]]))
+    args = (
+        ent.starts,
+        ent.key,
+        ent.face,
+        ent.native,
+        mesh.box,
+        mesh.grp,
+        mesh.idx,
+        mesh.pos,
+        mesh.planes,
+        mesh.axis,
+        mesh.orient,
+        ent.origin,
+        ent.inv,
+        np.array(ent.dims, dtype=np.int64),
+        ent.linear,
+    )
+    ranges = [(int(b0), int(b1)) for b0, b1 in itertools.pairwise(bounds)]
+
+    def run(b: tuple[int, int]) -> tuple[IntArray, IntArray]:
+        hits, undecided = kernels.level_pairs(*args, b[0], b[1])
+        return hits, undecided
+
+    if len(ranges) == 1:
+        results = [run(ranges[0])]
+    else:
+        with ThreadPoolExecutor(len(ranges)) as pool:
+            results = list(pool.map(run, ranges))
+    out: list[IntArray] = []
+    for hits, undecided in results:
+        out.append(hits)
+        if len(undecided):
+            for s in range(0, len(undecided), CHUNK_PAIRS):
+                u = undecided[s : s + CHUNK_PAIRS]
+                out.append(u[_narrow(mesh, u[:, 0], u[:, 1])])
+    return out
