@@ -414,6 +414,11 @@ def _verdict(
     if failing:
         fail_on = request.options.fail_on
         hint = "" if written or request.dry_run else " (--keep-partial writes the improved file)"
+        if "MC504" in failing:
+            hint += (
+                "; self-intersections remain: no step of meshcheck fix removes them (it never "
+                "moves geometry); a boolean union in CAD or manifold3d, or a remesh, does"
+            )
         return (
             f"not repaired: {', '.join(failing)} remain at --fail-on {fail_on} ({counts}); "
             f"{where}{hint}"

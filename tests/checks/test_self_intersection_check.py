@@ -156,3 +156,17 @@ def test_polygon_triangulation_makes_no_crossings_of_its_own(tmp_path: Path) -> 
     fans = np.array([(p[0], p[k], p[k + 1]) for p in turned for k in range(1, 5)])
     group = np.repeat(np.arange(len(turned)), 4)
     assert len(self_intersecting_pairs(np.array(points), fans, group)) > 0
+
+
+def test_fix_says_plainly_that_self_intersections_remain(tmp_path: Path) -> None:
+    import json
+
+    from meshcheck.cli.fix import fix
+
+    out = tmp_path / "out.obj"
+    source = str(FIXTURES / "interpenetrating_tetrahedra.obj")
+    result = split_runner().invoke(fix, [source, "-o", str(out), "--no-verify", "--format", "json"])
+    report = json.loads(result.stdout)
+    assert result.exit_code == 1 and not out.exists()
+    assert report["proof"]["still_failing"] == ["MC504"]
+    assert "self-intersections remain" in report["verdict"]
