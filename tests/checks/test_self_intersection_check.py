@@ -168,5 +168,5 @@ def test_fix_says_plainly_that_self_intersections_remain(tmp_path: Path) -> None
     result = split_runner().invoke(fix, [source, "-o", str(out), "--no-verify", "--format", "json"])
     report = json.loads(result.stdout)
     assert result.exit_code == 1 and not out.exists()
-    assert report["proof"]["still_failing"] == ["MC504"]
+    assert report["proof"]["still_failing"] == ["MC404", "MC504"]  # MC404: info, two shells
     assert "self-intersections remain" in report["verdict"]
