@@ -100,6 +100,11 @@ def _context():
     return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
 
 
+#: batches from this many files load the compiled self-intersection kernels once, before the
+#: workers fork (~0.6 s), instead of running each small file on the numpy path (~10× slower)
+PRELOAD_FILES = 32
+
+
 def run_batch(
     paths: Sequence[str],
     options_for: Callable[[str], CheckOptions],
@@ -114,6 +119,10 @@ def run_batch(
     from meshcheck.runner import error_report
 
     ctx = _context()
+    if len(paths) >= PRELOAD_FILES and ctx.get_start_method() == "fork":
+        from meshcheck.core import self_intersections
+
+        self_intersections.preload()  # forked workers inherit the loaded kernels
     results: list[Any] = [None] * len(paths)
     pending = list(enumerate(paths))[::-1]  # pop() from the end keeps input order
     workers: list[_Worker] = []

@@ -87,8 +87,7 @@ def self_intersecting_pairs(
     if n_faces and (F.min() < 0 or F.max() >= len(V)):
         raise ValueError("face index out of range")
     empty = np.zeros((0, 2), dtype=np.int64)
-    want = use_kernels if use_kernels is not None else n_faces >= KERNEL_MIN_FACES
-    kernels = _kernels() if want else None
+    kernels = _kernels() if _want_kernels(n_faces, use_kernels) else None
     mesh = _prepare(V, F, g, kernels)
     if mesh is None:
         return empty
@@ -752,6 +751,34 @@ _kernel_module: ModuleType | None = None
 _kernel_tried = False
 
 
+def _want_kernels(n_faces: int, use_kernels: bool | None) -> bool:
+    """The numba path for big meshes, or for any mesh once the kernels are loaded (they are
+    then ~10× faster than the numpy path even on 1k triangles); MESHCHECK_KERNELS=numpy or
+    =numba forces a path, as for the other kernels."""
+    if use_kernels is not None:
+        return use_kernels
+    setting = os.environ.get("MESHCHECK_KERNELS", "auto")
+    if setting in ("numpy", "numba"):
+        return setting == "numba"
+    return n_faces >= KERNEL_MIN_FACES or _kernel_module is not None
+
+
+def preload() -> bool:
+    """Load (and warm) the kernels now, e.g. in a batch supervisor before it forks workers,
+    so small files run the compiled path without each worker paying numba's import."""
+    if os.environ.get("MESHCHECK_KERNELS") == "numpy" or _kernels() is None:
+        return False
+    tetrahedron = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=np.float64)
+    faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], dtype=np.int64)
+    try:
+        self_intersecting_pairs(tetrahedron, faces, use_kernels=True)
+    except Exception:  # cannot compile here: the numpy path stays
+        global _kernel_module
+        _kernel_module = None
+        return False
+    return True
+
+
 def _kernels() -> ModuleType | None:
     """The compiled kernels, or None when numba does not import (loaded once, lazily)."""
     global _kernel_module, _kernel_tried
@@ -766,13 +793,19 @@ def _kernels() -> ModuleType | None:
     return _kernel_module
 
 
+#: grid entries of a level from which its pairs are searched on several threads
+THREADED_ENTRIES = 200_000
+
+
 def _kernel_level(kernels: ModuleType, mesh: _Mesh, ent: _Entries) -> list[IntArray]:
     """Candidate pairs of one level through the compiled broad + narrow phase; the pairs it
     cannot decide with the filters alone go through the exact numpy narrow phase."""
     n_buckets = len(ent.starts) - 1
     if n_buckets <= 0:
         return []
-    workers = max(1, min(os.cpu_count() or 1, 8))
+    # threads pay off on big levels only: starting them costs ~1 ms per level
+    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    workers = max(1, min(allowed or 1, 8)) if len(ent.face) >= THREADED_ENTRIES else 1
     sizes = np.diff(ent.starts).astype(np.float64)
     work = np.cumsum(sizes * sizes)
     cuts = np.searchsorted(work, work[-1] * np.arange(1, workers) / workers)
