@@ -27,7 +27,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 # the registry's names, written out: meshcheck is imported only under instrumentation
 # (tests/io/test_registry.py holds this list to `meshcheck.io.registry.NAMES`)
-FORMATS = ("stl", "obj", "ply", "off")
+FORMATS = ("stl", "obj", "ply", "off", "3mf", "glb", "gltf")
 
 
 def seed(fmt: str, folder: Path) -> int:
@@ -50,14 +50,15 @@ def replay(fmt: str, data: bytes) -> str:
     finding if its replay here shows a real allocation, not a few megabytes.
     """
     import tracemalloc
-    from importlib import import_module
 
     sys.path.insert(0, str(ROOT))
     from meshcheck.model import MeshReadError
 
     if fmt == "all":
-        fmt, data = FORMATS[data[0] % 4], data[1:]
-    reader = getattr(import_module(f"meshcheck.io.{fmt}"), f"read_{fmt}")
+        fmt, data = FORMATS[data[0] % len(FORMATS)], data[1:]
+    from meshcheck.io.registry import BY_NAME
+
+    reader = BY_NAME[fmt].read
     warnings.simplefilter("error")
     tracemalloc.start()
     try:
@@ -114,7 +115,7 @@ def main() -> None:
         if fmt == "all":
             if not data:
                 return
-            name, data = FORMATS[data[0] % 4], data[1:]
+            name, data = FORMATS[data[0] % len(FORMATS)], data[1:]
         try:
             check(readers[name](data))
         except MeshReadError as error:

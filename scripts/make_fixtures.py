@@ -1471,6 +1471,118 @@ def crossing_fixtures() -> Fixtures:
     return out
 
 
+def threemf_bytes(model: str) -> bytes:
+    """A minimal, deterministic 3MF archive around one model part."""
+    import io
+    import zipfile
+
+    types = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n<Types xmlns="http://schemas.openxmlformats.org/'
+        'package/2006/content-types"><Default Extension="rels" ContentType="application/'
+        'vnd.openxmlformats-package.relationships+xml"/><Default Extension="model" ContentType='
+        '"application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/></Types>\n'
+    )
+    rels = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n<Relationships xmlns="http://schemas.'
+        'openxmlformats.org/package/2006/relationships"><Relationship Target="/3D/3dmodel.model" '
+        'Id="rel0" Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/>'
+        "</Relationships>\n"
+    )
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, text in (
+            ("[Content_Types].xml", types),
+            ("_rels/.rels", rels),
+            ("3D/3dmodel.model", model),
+        ):
+            info = zipfile.ZipInfo(name, date_time=(2026, 12, 17, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            archive.writestr(info, text)
+    return buffer.getvalue()
+
+
+def threemf_mesh(verts: Sequence[Point], tris: Sequence[Triangle]) -> str:
+    vertices = "".join(f'<vertex x="{num(x)}" y="{num(y)}" z="{num(z)}"/>' for x, y, z in verts)
+    triangles = "".join(f'<triangle v1="{a}" v2="{b}" v3="{c}"/>' for a, b, c in tris)
+    return f"<mesh><vertices>{vertices}</vertices><triangles>{triangles}</triangles></mesh>"
+
+
+def glb_bytes(document: dict, binary: bytes) -> bytes:
+    """A GLB: header, JSON chunk (space-padded), BIN chunk (zero-padded)."""
+    import json as json_module
+
+    text = json_module.dumps(document, separators=(",", ":"), sort_keys=True).encode()
+    text += b" " * (-len(text) % 4)
+    binary += b"\0" * (-len(binary) % 4)
+    body = struct.pack("<II", len(text), 0x4E4F534A) + text
+    body += struct.pack("<II", len(binary), 0x004E4942) + binary
+    return b"glTF" + struct.pack("<II", 2, 12 + len(body)) + body
+
+
+def container_fixtures() -> Fixtures:
+    """3MF and glTF files: objects placed by transforms, mirrored, instanced, stripped."""
+    out: Fixtures = {}
+    ns = "http://schemas.microsoft.com/3dmanufacturing/core/2015/02"
+    # three placements of a 10 mm cube: as is; mirrored in x (det < 0: read in reverse order,
+    # so still outward) at x = 30; and through a components object moved to y = 30
+    cube = [(10 * x, 10 * y, 10 * z) for x, y, z in CUBE_V]
+    model = (
+        f'<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xmlns="{ns}">'
+        f'<resources><object id="1" type="model" name="Cube">{threemf_mesh(cube, CUBE_T)}'
+        '</object><object id="2" type="model" name="Moved"><components>'
+        '<component objectid="1" transform="1 0 0 0 1 0 0 0 1 0 30 0"/></components></object>'
+        f'<object id="3" type="support" name="Support">{threemf_mesh(cube, CUBE_T[:2])}</object>'
+        '</resources><build><item objectid="1"/>'
+        '<item objectid="1" transform="-1 0 0 0 1 0 0 0 1 40 0 0"/><item objectid="2"/>'
+        '<item objectid="3" transform="1 0 0 0 1 0 0 0 1 0 0 50"/></build></model>\n'
+    )
+    out["mirrored_parts.3mf"] = (
+        threemf_bytes(model),
+        clean_closed(
+            "3MF: a 10 mm cube placed three times (once mirrored, once through a component); "
+            "a support object left out",
+            v=24,
+            f=36,
+            components=3,
+        ),
+    )
+    # a 20 mm (0.02 m) cube used by two nodes: one by a matrix (moved 0.05 m in x), one by
+    # translation + rotation (90° about z, moved 0.05 m in y); float32 positions, uint16 indices
+    positions = np.array([(0.02 * x, 0.02 * y, 0.02 * z) for x, y, z in CUBE_V], dtype="<f4")
+    indices = np.array(CUBE_T, dtype="<u2").reshape(-1)
+    binary = positions.tobytes() + indices.tobytes()
+    half = math.sqrt(0.5)
+    document = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [
+            {"mesh": 0, "matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0.05, 0, 0, 1]},
+            {"mesh": 0, "translation": [0, 0.05, 0], "rotation": [0, 0, half, half]},
+        ],
+        "meshes": [{"name": "Cube", "primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3"},
+            {"bufferView": 1, "componentType": 5123, "count": 36, "type": "SCALAR"},
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": positions.nbytes},
+            {"buffer": 0, "byteOffset": positions.nbytes, "byteLength": indices.nbytes},
+        ],
+        "buffers": [{"byteLength": len(binary)}],
+    }
+    out["instanced_cube.glb"] = (
+        glb_bytes(document, binary),
+        clean_closed(
+            "GLB: one 0.02 m cube mesh used by two nodes (a matrix, and translation + rotation)",
+            v=16,
+            f=24,
+            components=2,
+        ),
+    )
+    return out
+
+
 def build_all() -> Fixtures:
     """Every fixture, keyed by file name."""
     out: Fixtures = {}
@@ -1482,6 +1594,7 @@ def build_all() -> Fixtures:
         surface_fixtures,
         catalogue_fixtures,
         crossing_fixtures,
+        container_fixtures,
     ):
         part = builder()
         clash = set(part) & set(out)

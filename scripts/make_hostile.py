@@ -996,7 +996,7 @@ def cases() -> list[Case]:
             zip_archive("3D/3dmodel.model", b"<model unit='millimeter'/>"),
             "error",
             "MC007",
-            message=("ZIP archive", "3MF", "named .stl"),
+            message=("3MF", "named .stl", "rename it .3mf"),
         ),
         Case(
             "glb_named.obj",
@@ -1004,7 +1004,7 @@ def cases() -> list[Case]:
             b"glTF" + struct.pack("<II", 2, 28) + struct.pack("<I4s", 8, b"JSON") + b"{}      ",
             "error",
             "MC007",
-            message=("binary glTF", "named .obj"),
+            message=("GLB", "named .obj", "rename it .glb"),
         ),
         Case(
             "ply_named.stl",

@@ -18,7 +18,7 @@ from meshcheck.io import MESH_EXTENSIONS
 #: mesh formats meshcheck does not read (yet): found in a folder, they are counted and named
 #: in a warning instead of passing without a word
 OTHER_MESH_EXTENSIONS = (
-    ".3mf", ".glb", ".gltf", ".amf", ".fbx", ".dae", ".3ds", ".step", ".stp", ".iges",
+    ".amf", ".fbx", ".dae", ".3ds", ".step", ".stp", ".iges",
     ".igs", ".wrl", ".x3d", ".usd", ".usda", ".usdc", ".usdz", ".blend",
 )  # fmt: skip
 

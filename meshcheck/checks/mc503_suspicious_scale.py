@@ -35,6 +35,19 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     if not geom.finite or ctx.topo.n_faces == 0:
         return
     extent = float((geom.bbox_max - geom.bbox_min).max())
+    unit = ctx.mesh.source.unit
+    if unit is not None:  # the file says its unit (3MF, glTF): judge the size in millimetres
+        from meshcheck.io.threemf import UNITS
+
+        extent *= UNITS.get(unit, 1.0)
+        if 1 <= extent <= 10_000:
+            return
+        yield Diagnostic(
+            1,
+            f"the part is {extent:.3g} mm across (the file's unit is {unit}): "
+            + ("smaller than a printer can make" if extent < 1 else "larger than any build volume"),
+        )
+        return
     if 0 < extent < 1:
         yield Diagnostic(
             1,

@@ -17,7 +17,7 @@ from typing import Any
 import click
 
 from meshcheck.cli import params
-from meshcheck.io.registry import EXTENSIONS, format_for
+from meshcheck.io.registry import EXTENSIONS, WRITABLE, format_for
 
 
 def _format_of(path: str, what: str) -> str:
@@ -25,6 +25,11 @@ def _format_of(path: str, what: str) -> str:
     if found is None:
         known = ", ".join(EXTENSIONS)
         raise click.UsageError(f"{what} {path!r}: unknown mesh format (use {known})")
+    if what == "OUT" and not found.writable:
+        known = ", ".join(WRITABLE)
+        raise click.UsageError(
+            f"OUT {path!r}: meshcheck fix does not write {found.name.upper()} yet (use {known})"
+        )
     return found.name
 
 

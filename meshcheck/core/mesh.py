@@ -27,6 +27,7 @@ class SourceFacts:
     external_references: tuple[str, ...] = ()  # mtllib / texture names, never opened
     trailing_bytes: int = 0
     notes: tuple[str, ...] = ()  # other reader remarks (salvage, tolerated oddities)
+    unit: str | None = None  # the length unit the file declares (3MF), None: not said
 
 
 @dataclass(frozen=True)

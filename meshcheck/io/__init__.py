@@ -41,7 +41,7 @@ def reader_for(path: str) -> Callable[..., Mesh]:
     if found is None:
         known = ", ".join(MESH_EXTENSIONS)
         raise MeshReadError("MC007", f"unsupported file type (meshcheck reads {known})")
-    return found.read
+    return lambda data, max_faces=None: found.read(data, max_faces, path)
 
 
 def _kind(mode: int) -> str:
@@ -125,16 +125,11 @@ def sniff_misnamed(path: str, data: bytes) -> tuple[str, str] | None:
     and a binary STL whose size matches its count is an STL whatever its header says."""
     ext = os.path.splitext(path)[1].lower()
     head = data[:16]
-    if head.startswith(b"PK\x03\x04"):
-        kind = "a ZIP archive (a 3MF print job?)", ", not a mesh format meshcheck reads yet"
-    elif head.startswith(b"glTF"):
-        kind = "a binary glTF (GLB) file", ", not a mesh format meshcheck reads yet"
-    else:
-        named = _signature_of(head)
-        if named is None or ext in named.extensions:
-            return None
-        article = "an" if named.name[0] in "aeiou" else "a"
-        kind = f"{article} {named.name.upper()} file", f": rename it {named.extensions[0]}"
+    named = _signature_of(head)
+    if named is None or ext in named.extensions:
+        return None
+    article = "an" if named.name[0] in "aeiou" else "a"
+    kind = f"{article} {named.name.upper()} file", f": rename it {named.extensions[0]}"
     if ext == ".stl" and len(data) >= 84:
         declared = int.from_bytes(data[80:84], "little")
         if 84 + 50 * declared == len(data):

@@ -30,14 +30,20 @@ class Format:
     #: a regular expression the file's first bytes match unambiguously (None: no signature);
     #: a file with this signature under another format's extension is reported as misnamed
     magic: bytes | None = None
+    module_name: str | None = None  # the module in meshcheck.io, when not the format's name
+    writable: bool = True  # whether `meshcheck fix` writes it
+    wants_path: bool = False  # the reader takes `path=` (to find files beside it)
 
     @property
     def module(self) -> ModuleType:
-        return importlib.import_module(f"meshcheck.io.{self.name}")
+        return importlib.import_module(f"meshcheck.io.{self.module_name or self.name}")
 
-    def read(self, data: bytes, max_faces: int | None = None) -> Any:
+    def read(self, data: bytes, max_faces: int | None = None, path: str | None = None) -> Any:
         """The file's Mesh (raises MeshReadError with a code for what it cannot read)."""
-        return getattr(self.module, self.reader)(data, max_faces=max_faces)
+        reader = getattr(self.module, self.reader)
+        if self.wants_path:
+            return reader(data, max_faces=max_faces, path=path)
+        return reader(data, max_faces=max_faces)
 
     def read_attributes(self, state: Any, mesh: Any, data: bytes) -> Any:
         """`state` with the attributes of `data` that a repair carries."""
@@ -60,11 +66,44 @@ FORMATS: tuple[Format, ...] = (
         True,
         rb"(ST)?C?N?4?n?OFF[ \t\r\n]",
     ),
+    Format(
+        "3mf",
+        (".3mf",),
+        "3MF print job (zip)",
+        "read_3mf",
+        False,
+        rb"PK\x03\x04",
+        module_name="threemf",
+        writable=False,
+    ),
+    Format(
+        "glb",
+        (".glb",),
+        "binary glTF 2.0",
+        "read_glb",
+        False,
+        rb"glTF",
+        module_name="gltf",
+        writable=False,
+        wants_path=True,
+    ),
+    Format(
+        "gltf",
+        (".gltf",),
+        "glTF 2.0 (JSON)",
+        "read_gltf",
+        False,
+        module_name="gltf",
+        writable=False,
+        wants_path=True,
+    ),
 )
 
 BY_NAME: dict[str, Format] = {f.name: f for f in FORMATS}
 BY_EXTENSION: dict[str, Format] = {ext: f for f in FORMATS for ext in f.extensions}
 EXTENSIONS: tuple[str, ...] = tuple(BY_EXTENSION)
+#: the formats `meshcheck fix` writes
+WRITABLE: dict[str, Format] = {ext: f for ext, f in BY_EXTENSION.items() if f.writable}
 NAMES: tuple[str, ...] = tuple(BY_NAME)
 
 

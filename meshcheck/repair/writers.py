@@ -20,11 +20,11 @@ from dataclasses import dataclass
 
 from meshcheck.core.attributed import MeshState, polygon_records
 from meshcheck.io import safe_write
-from meshcheck.io.registry import BY_EXTENSION, BY_NAME
+from meshcheck.io.registry import BY_NAME, WRITABLE
 
 #: extension -> format name, for every format with a writer
-FORMATS = {ext: f.name for ext, f in BY_EXTENSION.items()}
-EXTENSIONS = {f.name: f.extensions[0] for f in BY_NAME.values()}
+FORMATS = {ext: f.name for ext, f in WRITABLE.items()}
+EXTENSIONS = {f.name: f.extensions[0] for f in BY_NAME.values() if f.writable}
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,9 @@ def test_stats_match_construction(name: str) -> None:
 
 
 def test_every_fixture_file_has_expectations() -> None:
-    suffixes = {".stl", ".obj", ".ply", ".off"}
+    from meshcheck.io.registry import EXTENSIONS
+
+    suffixes = set(EXTENSIONS)
     meshes = {p.name for p in FIXTURES.iterdir() if p.suffix.lower() in suffixes}
     assert meshes == set(EXPECTED)
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 
+from meshcheck.io.registry import EXTENSIONS
 from meshcheck.report.json_report import schema_path
 from scripts.make_golden import golden_for
 from tests.conftest import FIXTURES, ROOT
@@ -32,7 +33,7 @@ def _close(a, b) -> bool:
 
 
 def test_there_is_a_golden_report_per_fixture() -> None:
-    suffixes = {".stl", ".obj", ".ply", ".off"}
+    suffixes = set(EXTENSIONS)
     meshes = {p.name for p in FIXTURES.iterdir() if p.suffix.lower() in suffixes}
     assert {g.name[: -len(".json")] for g in GOLDEN} == meshes
 

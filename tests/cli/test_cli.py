@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from meshcheck.cli import main
+from meshcheck.io.registry import EXTENSIONS
 from tests.conftest import FIXTURES, split_runner
 
 
@@ -106,7 +107,7 @@ def test_unreadable_file_is_error_record_and_others_still_reported(tmp_path) -> 
 def test_folder_is_walked_sorted() -> None:
     _, out = run("check", "--format", "json", "--exit-zero", str(FIXTURES))
     paths = [f["path"] for f in json.loads(out)["files"]]
-    top = {p.name for p in FIXTURES.iterdir() if p.suffix in {".stl", ".obj", ".ply", ".off"}}
+    top = {p.name for p in FIXTURES.iterdir() if p.suffix in set(EXTENSIONS)}
     assert paths == sorted(paths) and top <= {os.path.basename(p) for p in paths}
 
 

@@ -14,6 +14,7 @@ from hypothesis import HealthCheck, given, settings
 
 from meshcheck import check_file
 from meshcheck.core import geometry, kernels, topology, weld
+from meshcheck.io.registry import EXTENSIONS
 from tests.conftest import FIXTURES
 from tests.core.test_property import damaged_surface, torus
 
@@ -102,7 +103,7 @@ def test_face_measures_are_identical(monkeypatch) -> None:
 def test_every_fixture_report_is_identical(monkeypatch) -> None:
 
     fixtures = sorted(p for p in FIXTURES.iterdir() if p.is_file())
-    meshes = [p for p in fixtures if p.suffix.lower() in {".stl", ".obj", ".ply", ".off"}]
+    meshes = [p for p in fixtures if p.suffix.lower() in set(EXTENSIONS)]
     assert len(meshes) >= 30
     for path in meshes:
         plain, compiled = _both(monkeypatch, lambda p=path: check_file(str(p)).to_dict())

@@ -10,9 +10,10 @@ import pytest
 import meshcheck.runner
 from meshcheck import check_file
 from meshcheck.core.locality import spatial_order
+from meshcheck.io.registry import EXTENSIONS
 from tests.conftest import FIXTURES
 
-NAMES = sorted(p.name for p in FIXTURES.iterdir() if p.suffix in {".stl", ".obj", ".ply", ".off"})
+NAMES = sorted(p.name for p in FIXTURES.iterdir() if p.suffix in set(EXTENSIONS))
 
 
 def _summary(report) -> tuple:

@@ -9,7 +9,7 @@ import re
 import pytest
 
 from meshcheck.io import MESH_EXTENSIONS, format_of, reader_for
-from meshcheck.io.registry import BY_NAME, EXTENSIONS, FORMATS, NAMES, files_pattern
+from meshcheck.io.registry import BY_NAME, EXTENSIONS, FORMATS, NAMES, WRITABLE, files_pattern
 from meshcheck.model import MeshReadError
 from meshcheck.repair import writers
 from tests.conftest import ROOT
@@ -25,8 +25,8 @@ def test_every_format_module_has_a_reader_an_attribute_reader_and_a_writer() -> 
 
 def test_derived_lists_agree_with_the_registry() -> None:
     assert MESH_EXTENSIONS == EXTENSIONS and {".stl", ".obj", ".ply", ".off"} <= set(EXTENSIONS)
-    assert set(writers.FORMATS) == set(EXTENSIONS)
-    assert set(writers.EXTENSIONS) == set(NAMES)
+    assert set(writers.FORMATS) == set(WRITABLE) <= set(EXTENSIONS)
+    assert set(writers.EXTENSIONS) == {f.name for f in WRITABLE.values()}
     for ext in EXTENSIONS:
         assert format_of("part" + ext.upper()) == BY_NAME[format_of("x" + ext)].name
         assert reader_for("x" + ext) is not None

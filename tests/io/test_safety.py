@@ -332,13 +332,13 @@ def test_bidi_controls_are_printed_escaped() -> None:
 
 def test_mesh_files_of_other_formats_in_a_folder_are_named(tmp_path) -> None:
     shutil.copy(FIXTURES / "torus.obj", tmp_path / "torus.obj")
-    for name in ("job.3mf", "asset.glb", "notes.txt"):
+    for name in ("job.amf", "asset.fbx", "notes.txt"):
         (tmp_path / name).write_bytes(b"x")
     result = split_runner().invoke(main, ["check", "--no-cache", str(tmp_path)])
     assert result.exit_code == 0
     assert (
-        "2 mesh files of a format meshcheck does not read (.3mf .glb) skipped: "
-        f"{tmp_path / 'asset.glb'}, {tmp_path / 'job.3mf'}" in result.stderr
+        "2 mesh files of a format meshcheck does not read (.amf .fbx) skipped: "
+        f"{tmp_path / 'asset.fbx'}, {tmp_path / 'job.amf'}" in result.stderr
     )
     assert "notes.txt" not in result.stderr
 

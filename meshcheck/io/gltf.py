@@ -1,0 +1,419 @@
+"""glTF 2.0 reader, binary (GLB) and JSON (`.gltf` with `data:` URIs or `.bin` files beside
+it): the default scene's triangle primitives, placed by the node hierarchy, merged into one Mesh.
+
+Accessors are read whole-array with their byte strides, normalised integer types and sparse
+substitutions; primitives of mode TRIANGLES, TRIANGLE_STRIP and TRIANGLE_FAN become triangles
+(strips alternate their winding as the specification says), points and lines are skipped and
+counted in a note. Nodes place meshes by `matrix` or by translation/rotation/scale; a mesh used
+by several nodes is placed once per node. Buffers are the GLB's BIN chunk, `data:` URIs, or
+relative file names resolved in the file's own folder only — never an absolute path, `..`, a
+symlink out of the folder, or a network URL. Compressed meshes (`KHR_draco_mesh_compression`,
+`EXT_meshopt_compression`) are refused with MC007 naming the extension: meshcheck does not
+decode them (a well-kept decoder is the next step).
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import json
+import math
+import os
+import struct
+from typing import Any
+
+import numpy as np
+
+from meshcheck.core.attributed import MeshState, with_changes
+from meshcheck.core.mesh import Mesh, SourceFacts
+from meshcheck.io import DEVIATION
+from meshcheck.io.scene import Placement, merge
+from meshcheck.model import MeshReadError
+
+_COMPONENTS = {  # componentType -> (numpy dtype, largest value for `normalized`)
+    5120: ("<i1", 127),
+    5121: ("<u1", 255),
+    5122: ("<i2", 32767),
+    5123: ("<u2", 65535),
+    5125: ("<u4", None),
+    5126: ("<f4", None),
+}
+_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+_UNSUPPORTED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
+MAX_NODES_DEPTH = 64
+MAX_BUFFER = 4 << 30
+
+
+def read_glb(data: bytes, max_faces: int | None = None, path: str | None = None) -> Mesh:
+    """Read a GLB (binary glTF) file."""
+    if len(data) < 20 or data[:4] != b"glTF":
+        raise MeshReadError("MC001", "not a GLB file (no glTF magic)")
+    version, length = struct.unpack_from("<II", data, 4)
+    if version != 2:
+        raise MeshReadError("MC007", f"GLB version {version}: meshcheck reads glTF 2.0")
+    if length > len(data):
+        raise MeshReadError("MC013", f"GLB header says {length} bytes, the file has {len(data)}")
+    chunks, offset, unpadded = [], 12, 0
+    while offset + 8 <= length:
+        size, kind = struct.unpack_from("<II", data, offset)
+        if offset + 8 + size > length:
+            raise MeshReadError("MC013", f"GLB chunk at byte {offset} runs past the end")
+        chunks.append((kind, data[offset + 8 : offset + 8 + size]))
+        unpadded += size % 4 != 0
+        offset += 8 + size  # a chunk's length includes its padding
+    if not chunks or chunks[0][0] != 0x4E4F534A:
+        raise MeshReadError("MC001", "GLB without a JSON chunk first")
+    binary = next((c for k, c in chunks[1:] if k == 0x004E4942), None)
+    document = _json(chunks[0][1])
+    notes = [f"{DEVIATION}{unpadded} GLB chunk(s) not padded to 4 bytes"] if unpadded else []
+    return _read(document, binary, path, "glb", max_faces, notes)
+
+
+def read_gltf(data: bytes, max_faces: int | None = None, path: str | None = None) -> Mesh:
+    """Read a JSON glTF file (buffers from data: URIs or files beside it)."""
+    return _read(_json(data), None, path, "gltf", max_faces, [])
+
+
+def _json(data: bytes) -> dict[str, Any]:
+    try:
+        document = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
+        raise MeshReadError("MC001", f"glTF JSON cannot be read: {error}") from None
+    if not isinstance(document, dict):
+        raise MeshReadError("MC001", "glTF JSON is not an object")
+    return document
+
+
+class _Document:
+    """The parsed JSON with typed, checked access to its arrays."""
+
+    def __init__(self, doc: dict[str, Any], binary: bytes | None, path: str | None) -> None:
+        self.doc, self.binary, self.path = doc, binary, path
+        self.buffers: dict[int, bytes] = {}
+        self.external: list[str] = []
+
+    def list(self, key: str) -> list[Any]:
+        value = self.doc.get(key, [])
+        if not isinstance(value, list):
+            raise MeshReadError("MC001", f"glTF `{key}` is not an array")
+        return value
+
+    def item(self, key: str, index: Any) -> dict[str, Any]:
+        items = self.list(key)
+        if not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(items):
+            raise MeshReadError("MC003", f"glTF {key}[{index!r}] does not exist")
+        value = items[index]
+        if not isinstance(value, dict):
+            raise MeshReadError("MC001", f"glTF {key}[{index}] is not an object")
+        return value
+
+    def buffer(self, index: Any) -> bytes:
+        if not isinstance(index, int) or isinstance(index, bool):
+            raise MeshReadError("MC003", f"glTF buffer {index!r} does not exist")
+        if index not in self.buffers:
+            spec = self.item("buffers", index)
+            uri = spec.get("uri")
+            if uri is None:
+                if self.binary is None:
+                    raise MeshReadError("MC001", f"glTF buffer {index} has no uri and no GLB chunk")
+                data = self.binary
+            elif not isinstance(uri, str):
+                raise MeshReadError("MC001", f"glTF buffer {index}: uri is not a string")
+            elif uri.startswith("data:"):
+                data = _data_uri(uri, index)
+            else:
+                data = self._sibling(uri, index)
+            declared = spec.get("byteLength")
+            if not isinstance(declared, int) or declared < 0 or declared > len(data):
+                raise MeshReadError(
+                    "MC013", f"glTF buffer {index} declares {declared!r} bytes, has {len(data)}"
+                )
+            self.buffers[index] = data
+        return self.buffers[index]
+
+    def _sibling(self, uri: str, index: int) -> bytes:
+        """A relative file in the glTF's own folder, never outside it, never a URL."""
+        from urllib.parse import unquote
+
+        name = unquote(uri)
+        if "://" in uri or name.startswith(("/", "\\")) or os.path.isabs(name):
+            raise MeshReadError("MC015", f"glTF buffer {index}: {uri!r} is not a relative file")
+        if self.path is None:
+            raise MeshReadError("MC015", f"glTF buffer {index}: {uri!r} needs the file's folder")
+        folder = os.path.dirname(os.path.abspath(self.path))
+        target = os.path.realpath(os.path.join(folder, name))
+        if os.path.commonpath([os.path.realpath(folder), target]) != os.path.realpath(folder):
+            raise MeshReadError("MC015", f"glTF buffer {index}: {uri!r} leaves the file's folder")
+        from meshcheck.io import read_bytes
+
+        self.external.append(name)
+        return read_bytes(target, MAX_BUFFER)
+
+
+def _int(spec: dict[str, Any], key: str) -> int:
+    """A non-negative integer field of a glTF object (0 when absent)."""
+    value = spec.get(key, 0)
+    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+        raise MeshReadError("MC001", f"glTF `{key}` must be a non-negative integer, not {value!r}")
+    return value
+
+
+def _data_uri(uri: str, index: int) -> bytes:
+    head, _, payload = uri.partition(",")
+    if not head.endswith(";base64"):
+        raise MeshReadError("MC001", f"glTF buffer {index}: only base64 data: URIs are read")
+    try:
+        return base64.b64decode(payload, validate=True)
+    except (binascii.Error, ValueError):
+        raise MeshReadError("MC001", f"glTF buffer {index}: the data: URI is not base64") from None
+
+
+def _accessor(doc: _Document, index: Any, kinds: tuple[str, ...]) -> np.ndarray:
+    """An accessor as a (count, width) array: strides, normalisation and sparse applied."""
+    spec = doc.item("accessors", index)
+    kind, component = spec.get("type"), spec.get("componentType")
+    count = spec.get("count")
+    if kind not in kinds or component not in _COMPONENTS:
+        raise MeshReadError(
+            "MC001", f"glTF accessor {index}: {kind}/{component} is not usable here"
+        )
+    if not isinstance(count, int) or count < 0:
+        raise MeshReadError("MC001", f"glTF accessor {index}: bad count {count!r}")
+    dtype, largest = _COMPONENTS[component]
+    width = _WIDTH[kind]
+    item = np.dtype(dtype).itemsize * width
+    if "bufferView" in spec:
+        view = doc.item("bufferViews", spec["bufferView"])
+        data = doc.buffer(view.get("buffer"))
+        start = _int(view, "byteOffset") + _int(spec, "byteOffset")
+        stride = _int(view, "byteStride") or item
+        end = _int(view, "byteOffset") + _int(view, "byteLength")
+        if (
+            stride < item
+            or start < 0
+            or (count and start + stride * (count - 1) + item > min(end, len(data)))
+        ):
+            raise MeshReadError("MC013", f"glTF accessor {index} runs past its buffer view")
+        raw = (
+            np.frombuffer(
+                data,
+                dtype=np.uint8,
+                count=max(0, stride * (count - 1) + item) if count else 0,
+                offset=start,
+            )
+            if count
+            else np.zeros(0, np.uint8)
+        )
+        if count:
+            rows = np.lib.stride_tricks.as_strided(raw, shape=(count, item), strides=(stride, 1))
+            values = np.ascontiguousarray(rows).view(dtype).reshape(count, width)
+        else:
+            values = np.zeros((0, width), dtype=dtype)
+    else:
+        values = np.zeros((count, width), dtype=dtype)
+    sparse = spec.get("sparse")
+    if isinstance(sparse, dict):  # substituted in the stored type, before normalisation
+        values = _sparse(doc, sparse, values, index, width, values.dtype)
+    values = values.astype(np.float64 if largest is not None or dtype == "<f4" else np.int64)
+    if spec.get("normalized") and largest is not None:
+        values = np.maximum(values / largest, -1.0)
+    return values
+
+
+def _sparse(
+    doc: _Document, sparse: dict, values: np.ndarray, index: Any, width: int, stored: np.dtype
+) -> np.ndarray:
+    n = sparse.get("count")
+    where, what = sparse.get("indices", {}), sparse.get("values", {})
+    if not isinstance(n, int) or n < 0 or not isinstance(where, dict) or not isinstance(what, dict):
+        raise MeshReadError("MC001", f"glTF accessor {index}: malformed sparse")
+    kind = {5121: "<u1", 5123: "<u2", 5125: "<u4"}.get(_int(where, "componentType"))
+    if kind is None:
+        raise MeshReadError("MC001", f"glTF accessor {index}: bad sparse index type")
+
+    def view_bytes(ref: dict, size: int) -> bytes:
+        view = doc.item("bufferViews", ref.get("bufferView"))
+        data = doc.buffer(view.get("buffer"))
+        start = _int(view, "byteOffset") + _int(ref, "byteOffset")
+        if start < 0 or start + size > len(data):
+            raise MeshReadError("MC013", f"glTF accessor {index}: sparse data past its buffer")
+        return data[start : start + size]
+
+    rows = np.frombuffer(view_bytes(where, n * np.dtype(kind).itemsize), dtype=kind).astype(
+        np.int64
+    )
+    new = np.frombuffer(view_bytes(what, n * stored.itemsize * width), dtype=stored)
+    if rows.size and (rows.max() >= values.shape[0]):
+        raise MeshReadError("MC003", f"glTF accessor {index}: sparse index out of range")
+    out = values.copy()
+    out[rows] = new.reshape(n, width)
+    return out
+
+
+def _node_matrix(node: dict[str, Any], where: str) -> np.ndarray:
+    if "matrix" in node:
+        m = node["matrix"]
+        if not (
+            isinstance(m, list) and len(m) == 16 and all(isinstance(v, (int, float)) for v in m)
+        ):
+            raise MeshReadError("MC001", f"glTF {where}: matrix is not 16 numbers")
+        return np.array(m, dtype=np.float64).reshape(4, 4).T  # column-major
+    out = np.eye(4)
+    t = node.get("translation", [0, 0, 0])
+    r = node.get("rotation", [0, 0, 0, 1])
+    s = node.get("scale", [1, 1, 1])
+    try:
+        x, y, z, w = (float(v) for v in r)
+        scale = np.diag([float(v) for v in s])
+        out[:3, 3] = [float(v) for v in t]
+    except (TypeError, ValueError):
+        raise MeshReadError("MC001", f"glTF {where}: bad translation/rotation/scale") from None
+    norm = math.sqrt(x * x + y * y + z * z + w * w) or 1.0
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    rotation = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    out[:3, :3] = rotation @ scale
+    return out
+
+
+def _triangles(mode: int, indices: np.ndarray) -> np.ndarray:
+    """Triangles of a TRIANGLES (4), TRIANGLE_STRIP (5) or TRIANGLE_FAN (6) primitive."""
+    n = indices.size
+    if mode == 4:
+        return indices[: n - n % 3].reshape(-1, 3)
+    if n < 3:
+        return np.zeros((0, 3), dtype=np.int64)
+    k = np.arange(n - 2)
+    if mode == 5:  # even triangles (k, k+1, k+2), odd ones (k+1, k, k+2): one winding
+        first = np.where(k % 2 == 0, indices[k], indices[k + 1])
+        second = np.where(k % 2 == 0, indices[k + 1], indices[k])
+        return np.stack([first, second, indices[k + 2]], axis=1)
+    return np.stack([np.full(n - 2, indices[0]), indices[k + 1], indices[k + 2]], axis=1)
+
+
+def _read(
+    document: dict[str, Any],
+    binary: bytes | None,
+    path: str | None,
+    fmt: str,
+    max_faces: int | None,
+    notes: list[str],
+) -> Mesh:
+    doc = _Document(document, binary, path)
+    version = (
+        str(document.get("asset", {}).get("version", ""))
+        if isinstance(document.get("asset"), dict)
+        else ""
+    )
+    if not version.startswith("2"):
+        raise MeshReadError(
+            "MC007", f"glTF asset version {version or '?'}: meshcheck reads glTF 2.0"
+        )
+    required = document.get("extensionsRequired", []) or []
+    for name in _UNSUPPORTED:
+        if name in required or name in (document.get("extensionsUsed", []) or []):
+            raise MeshReadError(
+                "MC007", f"glTF compressed with {name}: meshcheck does not decode it yet"
+            )
+    scenes = doc.list("scenes")
+    roots: list[Any]
+    if scenes:
+        scene = doc.item("scenes", document.get("scene", 0))
+        roots = list(scene.get("nodes", []))
+    else:  # no scene: every node that is nobody's child
+        children = {
+            c for n in doc.list("nodes") if isinstance(n, dict) for c in n.get("children", [])
+        }
+        roots = [i for i in range(len(doc.list("nodes"))) if i not in children]
+    placements: list[Placement] = []
+    skipped: dict[str, int] = {}
+    meshes: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
+    stack = [(node, np.eye(4), 0) for node in roots]
+    seen = 0
+    while stack:
+        index, parent, depth = stack.pop()
+        seen += 1
+        if depth > MAX_NODES_DEPTH or seen > 1_000_000:
+            raise MeshReadError("MC001", "glTF node hierarchy too deep or cyclic")
+        node = doc.item("nodes", index)
+        matrix = parent @ _node_matrix(node, f"node {index}")
+        if "mesh" in node:
+            mesh_index = node["mesh"]
+            if mesh_index not in meshes:
+                meshes[mesh_index] = _mesh(doc, mesh_index, skipped, max_faces)
+            name = str(doc.item("meshes", mesh_index).get("name") or f"mesh {mesh_index}")
+            for vertices, triangles in meshes[mesh_index]:
+                placements.append(Placement(f"{name} (node {index})", vertices, triangles, matrix))
+        for child in node.get("children", []):
+            stack.append((child, matrix, depth + 1))
+    notes.append(f"{len(placements)} primitive placement(s) from {len(meshes)} mesh(es)")
+    if skipped:
+        notes.append(
+            "primitives skipped (not surfaces): "
+            + ", ".join(f"{n} {kind}" for kind, n in sorted(skipped.items()))
+        )
+    facts = SourceFacts(
+        format=fmt,
+        encoding="binary" if fmt == "glb" else "json",
+        float_precision="float32",
+        external_references=tuple(doc.external),
+        unit="meter",  # glTF's unit, by its specification
+    )
+    return merge(placements, facts, max_faces, notes)
+
+
+_MODES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips"}
+
+
+def _mesh(
+    doc: _Document, index: Any, skipped: dict[str, int], max_faces: int | None
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    out = []
+    for primitive in doc.item("meshes", index).get("primitives", []):
+        if not isinstance(primitive, dict):
+            raise MeshReadError("MC001", f"glTF mesh {index}: a primitive is not an object")
+        extensions = primitive.get("extensions", {}) or {}
+        for name in _UNSUPPORTED:
+            if name in extensions:
+                raise MeshReadError("MC007", f"glTF mesh {index} is compressed with {name}")
+        mode = primitive.get("mode", 4)
+        if mode in _MODES:
+            skipped[_MODES[mode]] = skipped.get(_MODES[mode], 0) + 1
+            continue
+        if mode not in (4, 5, 6):
+            raise MeshReadError("MC001", f"glTF mesh {index}: unknown primitive mode {mode!r}")
+        position = (primitive.get("attributes") or {}).get("POSITION")
+        if position is None:
+            raise MeshReadError("MC001", f"glTF mesh {index}: a primitive has no POSITION")
+        vertices = _accessor(doc, position, ("VEC3",)).astype(np.float64)
+        if "indices" in primitive:
+            indices = _accessor(doc, primitive["indices"], ("SCALAR",)).reshape(-1)
+            indices = indices.astype(np.int64)
+        else:
+            indices = np.arange(vertices.shape[0], dtype=np.int64)
+        if max_faces is not None and indices.size > 3 * max_faces + 2:
+            raise MeshReadError("MC008", f"glTF mesh {index}: above --max-faces {max_faces}")
+        if indices.size and (indices.min() < 0 or indices.max() >= vertices.shape[0]):
+            raise MeshReadError("MC003", f"glTF mesh {index}: an index names no vertex")
+        out.append((vertices, _triangles(mode, indices)))
+    return out
+
+
+def read_attributes(state: MeshState, mesh: Mesh, data: bytes) -> MeshState:
+    """A repair writes the build merged into one mesh: say what of the container is lost."""
+    dropped = (
+        (
+            "glTF scene (nodes, materials, texture coordinates, normals, animations)",
+            "the repaired mesh is written merged, in the build's coordinates",
+        ),
+    )
+    return with_changes(state, extras={"dropped": dropped})
+
+
+def write(state: MeshState, sizes: Any, flat: Any, carry: bool) -> tuple[bytes, list[str]]:
+    raise NotImplementedError("meshcheck fix does not write glTF yet")

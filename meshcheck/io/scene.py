@@ -1,0 +1,90 @@
+"""What the container formats (3MF, glTF) share: objects placed by transforms, merged into the
+one Mesh the analysis reads.
+
+A container holds objects (3MF objects, glTF meshes) placed by 4×4 affine transforms, several
+times over. Each placement becomes one part of the merged mesh, its vertices transformed
+exactly as the file says. A transform with a negative determinant mirrors the object: its
+triangles are written in reversed order so the winding keeps facing the way the file meant
+(3MF and glTF both define it so), and the reader says so in a note rather than let MC403 call
+a correctly mirrored part inverted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from meshcheck.core.mesh import Mesh, SourceFacts
+from meshcheck.model import MeshReadError
+
+
+@dataclass(frozen=True)
+class Placement:
+    """One object at one place: its own vertices and triangles, and the transform."""
+
+    name: str
+    vertices: np.ndarray  # (V, 3) float64, object coordinates
+    triangles: np.ndarray  # (F, 3) int64 into `vertices`
+    transform: np.ndarray  # (4, 4) float64, column vectors: p' = T @ [p, 1]
+
+
+def merge(
+    placements: list[Placement],
+    facts: SourceFacts,
+    max_faces: int | None,
+    notes: list[str],
+) -> Mesh:
+    """The placements as one Mesh (vertices of each part kept apart: parts that touch are
+    welded by the analysis, exactly as for any other file)."""
+    total = sum(int(p.triangles.shape[0]) for p in placements)
+    if max_faces is not None and total > max_faces:
+        raise MeshReadError(
+            "MC008", f"{total} triangles in the build, above --max-faces {max_faces}"
+        )
+    vertices, faces = [], []
+    offset = 0
+    mirrored = []
+    for placement in placements:
+        matrix = placement.transform
+        with np.errstate(all="ignore"):
+            moved = placement.vertices @ matrix[:3, :3].T + matrix[:3, 3]
+        tris = placement.triangles
+        if np.linalg.det(matrix[:3, :3]) < 0:
+            tris = tris[:, ::-1]
+            mirrored.append(placement.name)
+        vertices.append(moved)
+        faces.append(tris + offset)
+        offset += moved.shape[0]
+    if mirrored:
+        shown = ", ".join(mirrored[:5]) + (", …" if len(mirrored) > 5 else "")
+        notes.append(
+            f"{len(mirrored)} placement(s) mirrored by their transform ({shown}): their "
+            "triangles are read in reverse order, so their winding faces the way the file meant"
+        )
+    all_vertices = np.concatenate(vertices) if vertices else np.zeros((0, 3))
+    all_faces = np.concatenate(faces).astype(np.int64) if faces else np.zeros((0, 3), np.int64)
+    return Mesh(
+        vertices=np.ascontiguousarray(all_vertices, dtype=np.float64),
+        faces=np.ascontiguousarray(all_faces),
+        source=SourceFacts(
+            format=facts.format,
+            encoding=facts.encoding,
+            float_precision=facts.float_precision,
+            polygons=int(all_faces.shape[0]),
+            polygon_sizes={3: int(all_faces.shape[0])} if all_faces.shape[0] else {},
+            external_references=facts.external_references,
+            notes=tuple(notes),
+            unit=facts.unit,
+        ),
+    )
+
+
+def affine(rows: list[float]) -> np.ndarray:
+    """A 4×4 matrix from 12 numbers in 3MF's order (m00 m01 m02 m10 … m32: row vectors,
+    the last row the translation), as a column-vector transform."""
+    m = np.array(rows, dtype=np.float64).reshape(4, 3)
+    out = np.eye(4)
+    out[:3, :3] = m[:3].T
+    out[:3, 3] = m[3]
+    return out

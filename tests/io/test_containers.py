@@ -1,0 +1,245 @@
+"""3MF and glTF/GLB: placements, mirrors, instances, strips, units — and every refusal a
+hostile container can provoke has a code and a reason, never a traceback or a hang."""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import struct
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import meshcheck
+from scripts.make_fixtures import CUBE_T, CUBE_V, glb_bytes, threemf_bytes, threemf_mesh
+from tests.conftest import FIXTURES
+
+NS = "http://schemas.microsoft.com/3dmanufacturing/core/2015/02"
+
+
+def model(resources: str, build: str, unit: str = "millimeter") -> str:
+    return (
+        f'<?xml version="1.0"?>\n<model unit="{unit}" xmlns="{NS}"><resources>{resources}'
+        f"</resources><build>{build}</build></model>"
+    )
+
+
+def cube_object(oid: str = "1", size: float = 10) -> str:
+    verts = [(size * x, size * y, size * z) for x, y, z in CUBE_V]
+    return f'<object id="{oid}" type="model">{threemf_mesh(verts, CUBE_T)}</object>'
+
+
+def check(tmp_path: Path, name: str, data: bytes) -> meshcheck.runner.FileReport:
+    path = tmp_path / name
+    path.write_bytes(data)
+    return meshcheck.check_file(str(path))
+
+
+def test_mirrored_placement_keeps_its_solid_outward() -> None:
+    report = meshcheck.check_file(str(FIXTURES / "mirrored_parts.3mf"))
+    # three outward 10 mm cubes: 3000 mm³; read without reversing the mirrored one's
+    # triangles it would count -1000 and be MC403
+    assert report.stats["volume"] == pytest.approx(3000.0, rel=1e-12)
+    assert not [f for f in report.findings if f.code == "MC403"]
+    assert any("mirrored" in note for note in report.source["notes"])
+
+
+def test_gltf_instances_are_placed_once_per_node() -> None:
+    report = meshcheck.check_file(str(FIXTURES / "instanced_cube.glb"))
+    stats = report.stats
+    assert (stats["vertices"], stats["faces"], stats["components"]) == (16, 24, 2)
+    # in metres by the glTF specification: 0.02 m is a printable 20 mm, not MC503
+    assert not [f for f in report.findings if f.code == "MC503"]
+    lo, hi = np.array(stats["bbox"][0]), np.array(stats["bbox"][1])
+    assert np.allclose(lo, [-0.02, 0, 0], atol=1e-7) and np.allclose(hi, [0.07, 0.07, 0.02])
+
+
+def test_3mf_units_feed_the_scale_check(tmp_path: Path) -> None:
+    metres = check(
+        tmp_path,
+        "m.3mf",
+        threemf_bytes(model(cube_object(size=0.05), '<item objectid="1"/>', "meter")),
+    )
+    assert not [f for f in metres.findings if f.code == "MC503"]
+    tiny = check(
+        tmp_path,
+        "t.3mf",
+        threemf_bytes(model(cube_object(size=0.5), '<item objectid="1"/>', "micron")),
+    )
+    (finding,) = [f for f in tiny.findings if f.code == "MC503"]
+    assert "0.0005 mm across (the file's unit is micron)" in finding.message
+
+
+def gltf_document(
+    positions: np.ndarray, extra: dict | None = None, mode: int | None = None
+) -> dict:
+    primitive: dict = {"attributes": {"POSITION": 0}}
+    if mode is not None:
+        primitive["mode"] = mode
+    document = {
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [primitive]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": len(positions), "type": "VEC3"}
+        ],
+        "bufferViews": [{"buffer": 0, "byteLength": positions.nbytes}],
+        "buffers": [{"byteLength": positions.nbytes}],
+    }
+    document.update(extra or {})
+    return document
+
+
+def test_triangle_strip_alternates_and_points_are_skipped(tmp_path: Path) -> None:
+    # a strip of 4 points: triangles (0,1,2) and (2,1,3): one consistent winding, 2 faces
+    strip = np.array([(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0)], dtype="<f4")
+    document = gltf_document(strip, mode=5)
+    document["meshes"][0]["primitives"].append({"attributes": {"POSITION": 0}, "mode": 0})
+    uri = "data:application/octet-stream;base64," + base64.b64encode(strip.tobytes()).decode()
+    document["buffers"][0]["uri"] = uri
+    report = check(tmp_path, "strip.gltf", json.dumps(document).encode())
+    assert report.status == "ok", report.error
+    assert (report.stats["faces"], report.stats["winding_consistent"]) == (2, True)
+    assert any("1 points" in n for n in report.source["notes"])
+
+
+def test_sparse_and_external_buffers(tmp_path: Path) -> None:
+    base = np.array([(0, 0, 0), (1, 0, 0), (0, 1, 0)], dtype="<f4")
+    (tmp_path / "tri.bin").write_bytes(
+        base.tobytes() + struct.pack("<I", 2) + np.array([0, 5, 0], "<f4").tobytes()
+    )
+    document = gltf_document(base)
+    document["buffers"] = [{"uri": "tri.bin", "byteLength": 12 * 3 + 4 + 12}]
+    document["bufferViews"] += [
+        {"buffer": 0, "byteOffset": 36, "byteLength": 4},
+        {"buffer": 0, "byteOffset": 40, "byteLength": 12},
+    ]
+    document["accessors"][0]["sparse"] = {
+        "count": 1,
+        "indices": {"bufferView": 1, "componentType": 5125},
+        "values": {"bufferView": 2},
+    }
+    report = check(tmp_path, "sparse.gltf", json.dumps(document).encode())
+    assert report.status == "ok", report.error
+    assert report.stats["bbox"] == [[0.0, 0.0, 0.0], [1.0, 5.0, 0.0]]  # vertex 2 moved to y=5
+
+
+@pytest.mark.parametrize(
+    "uri",
+    ["../outside.bin", "/etc/passwd", "http://example.com/a.bin", "sub/../../outside.bin"],
+)
+def test_buffers_never_leave_the_folder_or_go_online(tmp_path: Path, uri: str) -> None:
+    (tmp_path / "outside.bin").write_bytes(b"\0" * 36)
+    inner = tmp_path / "inner"
+    inner.mkdir()
+    document = gltf_document(np.zeros((3, 3), dtype="<f4"))
+    document["buffers"][0]["uri"] = uri
+    report = check(inner, "a.gltf", json.dumps(document).encode())
+    assert report.status == "error" and report.error["code"] == "MC015", report.error
+
+
+def zip_of(members: dict[str, bytes]) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return buffer.getvalue()
+
+
+HOSTILE_3MF = {
+    "doctype": (
+        threemf_bytes('<?xml version="1.0"?><!DOCTYPE m [<!ENTITY a "aaaa">]><model/>'),
+        "MC001",
+        "DOCTYPE",
+    ),
+    "bomb": (
+        zip_of({"3D/3dmodel.model": b" " * (40 << 20)}),
+        "MC008",
+        "zip bomb",
+    ),
+    "missing object": (
+        threemf_bytes(model(cube_object(), '<item objectid="7"/>')),
+        "MC003",
+        "no object with id '7'",
+    ),
+    "bad transform": (
+        threemf_bytes(model(cube_object(), '<item objectid="1" transform="1 0 0 nan"/>')),
+        "MC001",
+        "not 12 finite numbers",
+    ),
+    "cycle": (
+        threemf_bytes(
+            model(
+                '<object id="1" type="model"><components><component objectid="1"/>'
+                "</components></object>",
+                '<item objectid="1"/>',
+            )
+        ),
+        "MC001",
+        "nest deeper",
+    ),
+    "index out of range": (
+        threemf_bytes(
+            model(
+                f'<object id="1">{threemf_mesh(CUBE_V[:3], [(0, 1, 9)])}</object>',
+                '<item objectid="1"/>',
+            )
+        ),
+        "MC003",
+        "outside 0..2",
+    ),
+    "not a zip": (b"PK\x03\x04" + b"\0" * 100, "MC001", "zip"),
+    "no build": (threemf_bytes(f'<model xmlns="{NS}"><resources/></model>'), "MC001", "<build>"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(HOSTILE_3MF))
+def test_hostile_3mf_is_refused_with_a_code(tmp_path: Path, case: str) -> None:
+    data, code, words = HOSTILE_3MF[case]
+    report = check(tmp_path, "x.3mf", data)
+    assert report.status == "error", case
+    assert report.error["code"] == code and words in report.error["message"], report.error
+
+
+def test_hostile_gltf_is_refused_with_a_code(tmp_path: Path) -> None:
+    points = np.zeros((3, 3), dtype="<f4")
+    draco = gltf_document(points, {"extensionsUsed": ["KHR_draco_mesh_compression"]})
+    report = check(tmp_path, "d.glb", glb_bytes(draco, points.tobytes()))
+    assert (
+        report.error["code"] == "MC007" and "KHR_draco_mesh_compression" in report.error["message"]
+    )
+    cases = {
+        "truncated": (glb_bytes(gltf_document(points), points.tobytes())[:40], "MC013"),
+        "version 1": (b"glTF" + struct.pack("<II", 1, 20) + b"\0" * 8, "MC007"),
+        "bad json": (b"glTF" + struct.pack("<IIII", 2, 24, 4, 0x4E4F534A) + b"{{{{", "MC001"),
+        "no buffer": (glb_bytes(gltf_document(points), b"")[:], "MC013"),
+    }
+    for name, (data, code) in cases.items():
+        report = check(tmp_path, "h.glb", data)
+        assert report.status == "error" and report.error["code"] == code, (name, report.error)
+    bad = gltf_document(points)
+    bad["accessors"][0]["count"] = 10**9
+    report = check(tmp_path, "big.glb", glb_bytes(bad, points.tobytes()))
+    assert report.error["code"] == "MC013", report.error
+
+
+def test_fix_reads_containers_and_says_what_it_drops(tmp_path: Path) -> None:
+    from click.testing import CliRunner
+
+    from meshcheck.cli.fix import fix
+
+    out = tmp_path / "merged.stl"
+    args = [str(FIXTURES / "mirrored_parts.3mf"), "-o", str(out), "--no-verify", "--format", "json"]
+    result = CliRunner().invoke(fix, args)
+    report = json.loads(result.output)
+    assert result.exit_code == 0 and out.is_file()
+    dropped = report["attributes"]["dropped"]
+    assert any("3MF build structure" in d["attribute"] for d in dropped), dropped
+    refused = CliRunner().invoke(
+        fix, [str(FIXTURES / "mirrored_parts.3mf"), "-o", str(tmp_path / "x.3mf")]
+    )
+    assert refused.exit_code == 2 and "does not write 3MF yet" in refused.output
