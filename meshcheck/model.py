@@ -72,6 +72,9 @@ class FileReport:
     timings: dict[str, float] | None = None
     verdict: str = ""
     baselined_error: bool = False  # an unreadable file already recorded in the baseline
+    #: a container's placed objects, each analysed alone (name, id, transform, verdict, stats,
+    #: findings as JSON records); None for single-object files
+    objects: tuple[dict[str, Any], ...] | None = None
 
     @classmethod
     def from_dict(cls, record: dict[str, Any]) -> FileReport:
@@ -96,6 +99,7 @@ class FileReport:
             error=record["error"],
             source=record["source"],
             verdict=record["verdict"],
+            objects=tuple(record["objects"]) if record.get("objects") else None,
         )
 
     def worst(self) -> Severity | None:
@@ -118,6 +122,8 @@ class FileReport:
             "error": self.error,
             "source": self.source,
         }
+        if self.objects is not None:
+            record["objects"] = list(self.objects)
         if self.timings is not None:
             record["timings"] = self.timings
         return record

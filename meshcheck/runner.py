@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from meshcheck.checks import ALL, BY_CODE
@@ -107,13 +107,7 @@ def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
 
 
 def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> FileReport:
-    from dataclasses import replace
-
-    import numpy as np
-
-    from meshcheck.checks.base import Context
-    from meshcheck.core import geometry, kernels, stats, topology
-    from meshcheck.core.weld import first_vertex_of, weld
+    from meshcheck.core import kernels
     from meshcheck.io import load, load_bytes
 
     clock = _Clock(options.timings)
@@ -127,6 +121,47 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
             "MC008", f"{mesh.faces.shape[0]} triangles, above --max-faces {options.max_faces}"
         )
     clock.lap("read")
+    report = _analyse_mesh(path, options, mesh, clock)
+    if len(mesh.parts) > 1:
+        report = replace(
+            report, objects=tuple(_object_record(path, options, mesh, p) for p in mesh.parts)
+        )
+    return report
+
+
+def _object_record(path: str, options: CheckOptions, mesh: Any, part: Any) -> dict[str, Any]:
+    """One placed object of a container analysed on its own (its own vertex and face
+    numbers in the sample): name, where in the file, transform, verdict, stats, findings."""
+    from meshcheck.core.mesh import Mesh
+
+    vertices = slice(part.first_vertex, part.first_vertex + part.n_vertices)
+    faces = mesh.faces[part.first_face : part.first_face + part.n_faces] - part.first_vertex
+    alone = Mesh(
+        vertices=mesh.vertices[vertices],
+        faces=faces,
+        source=replace(
+            mesh.source, notes=(), polygons=part.n_faces, polygon_sizes={3: part.n_faces}
+        ),
+    )
+    report = _analyse_mesh(path, options, alone, _Clock(False))
+    return {
+        "name": part.name,
+        "id": part.ident,
+        "transform": [list(part.transform[k : k + 4]) for k in range(0, 16, 4)],
+        "verdict": report.verdict,
+        "stats": report.stats,
+        "findings": [f.to_dict() for f in report.findings],
+    }
+
+
+def _analyse_mesh(path: str, options: CheckOptions, mesh: Any, clock: Any) -> FileReport:
+    """Weld, topology, geometry and the checks of one read Mesh."""
+    import numpy as np
+
+    from meshcheck.checks.base import Context
+    from meshcheck.core import geometry, stats, topology
+    from meshcheck.core.weld import first_vertex_of, weld
+
     welded = weld(mesh.vertices, options.weld, options.weld_tolerance)
     assert welded.remap is not None  # freed only below, once applied
     # an STL's faces are its corners in order: the welded faces are the weld map itself

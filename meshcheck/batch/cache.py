@@ -54,6 +54,7 @@ from collections.abc import Callable
 from typing import Any
 
 from meshcheck._version import __version__
+from meshcheck.io.registry import NAMES
 
 MAX_BYTES = 256 * 1024 * 1024  # entries above this total are pruned, least recently used first
 MAX_AGE_DAYS = 30.0  # entries not used for this long are pruned
@@ -628,7 +629,7 @@ _NAME = re.compile(r"[a-z0-9]+(?:-[a-z0-9]+)*")
 _DIGITS = re.compile(r"[0-9]{1,9}")
 RECORD_FIELDS = ("path", "status", "format", "verdict", "stats", "findings", "error", "source")
 FINDING_FIELDS = ("code", "name", "severity", "message", "count", "sample")
-FORMATS = ("stl", "obj", "ply", "off", None)
+FORMATS = (*NAMES, None)
 SEVERITIES = ("error", "warning", "info")
 
 
@@ -761,6 +762,9 @@ def _plain_json(value: Any, where: str, depth: int = 0) -> None:
 
 
 def _check_record(record: Any) -> None:
+    if type(record) is dict and "objects" in record:  # a container's objects: optional
+        _check_objects(record["objects"])
+        record = {k: v for k, v in record.items() if k != "objects"}
     _fields(record, RECORD_FIELDS, "record")
     _text(record["path"], "path")
     status = record["status"]
@@ -796,6 +800,23 @@ def _check_record(record: Any) -> None:
         if type(record["source"]) is not dict:
             raise _Invalid("source: not an object")
         _plain_json(record["source"], "source")
+
+
+def _check_objects(objects: Any) -> None:
+    for i, obj in enumerate(_list(objects, "objects")):
+        where = f"objects[{i}]"
+        _fields(obj, ("name", "id", "transform", "verdict", "stats", "findings"), where)
+        _text(obj["name"], f"{where}.name")
+        _text(obj["id"], f"{where}.id")
+        _text(obj["verdict"], f"{where}.verdict")
+        _plain_json(obj["transform"], f"{where}.transform")
+        stats = _fields(obj["stats"], list(STATS), f"{where}.stats")
+        for name, check in STATS.items():
+            check(stats[name], f"{where}.stats.{name}")
+        for k, finding in enumerate(_list(obj["findings"], f"{where}.findings")):
+            _fields(finding, FINDING_FIELDS, f"{where}.findings[{k}]")
+            _matching(_CODE, finding["code"], f"{where}.findings[{k}].code")
+            _text(finding["message"], f"{where}.findings[{k}].message")
 
 
 def record_problem(record: Any) -> str | None:

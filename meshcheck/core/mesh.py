@@ -31,6 +31,20 @@ class SourceFacts:
 
 
 @dataclass(frozen=True)
+class Part:
+    """One placed object of a container file (3MF build item, glTF node's primitive): where
+    its vertices and faces sit in the merged Mesh, and how it was placed."""
+
+    name: str
+    ident: str  # the object's id or path inside the file ("object 3", "node 2 › mesh 0")
+    transform: tuple[float, ...]  # 16 numbers, row-major 4×4, column vectors
+    first_vertex: int
+    n_vertices: int
+    first_face: int
+    n_faces: int
+
+
+@dataclass(frozen=True)
 class Mesh:
     """Vertices float64 (V,3) and triangle faces int64 (F,3) in the file's own numbering.
 
@@ -45,3 +59,4 @@ class Mesh:
     face_source: np.ndarray | None = None
     stored_normals: np.ndarray | None = None
     corner_soup: bool = False  # faces[f] == (3f, 3f+1, 3f+2): STL, every corner its own vertex
+    parts: tuple[Part, ...] = ()  # a container's placed objects (3MF, glTF); () for the rest

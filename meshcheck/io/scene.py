@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshcheck.core.mesh import Mesh, SourceFacts
+from meshcheck.core.mesh import Mesh, Part, SourceFacts
 from meshcheck.model import MeshReadError
 
 
@@ -24,6 +24,7 @@ class Placement:
     """One object at one place: its own vertices and triangles, and the transform."""
 
     name: str
+    ident: str  # where in the file: "object 3", "node 2 › mesh 0 › primitive 1"
     vertices: np.ndarray  # (V, 3) float64, object coordinates
     triangles: np.ndarray  # (F, 3) int64 into `vertices`
     transform: np.ndarray  # (4, 4) float64, column vectors: p' = T @ [p, 1]
@@ -43,8 +44,9 @@ def merge(
             "MC008", f"{total} triangles in the build, above --max-faces {max_faces}"
         )
     vertices, faces = [], []
-    offset = 0
+    offset = face_offset = 0
     mirrored = []
+    parts = []
     for placement in placements:
         matrix = placement.transform
         with np.errstate(all="ignore"):
@@ -55,7 +57,19 @@ def merge(
             mirrored.append(placement.name)
         vertices.append(moved)
         faces.append(tris + offset)
+        parts.append(
+            Part(
+                placement.name,
+                placement.ident,
+                tuple(float(x) for x in matrix.reshape(-1)),
+                offset,
+                int(moved.shape[0]),
+                face_offset,
+                int(tris.shape[0]),
+            )
+        )
         offset += moved.shape[0]
+        face_offset += tris.shape[0]
     if mirrored:
         shown = ", ".join(mirrored[:5]) + (", …" if len(mirrored) > 5 else "")
         notes.append(
@@ -77,6 +91,7 @@ def merge(
             notes=tuple(notes),
             unit=facts.unit,
         ),
+        parts=tuple(parts),
     )
 
 

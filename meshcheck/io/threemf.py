@@ -82,10 +82,12 @@ def read_3mf(data: bytes, max_faces: int | None = None) -> Mesh:
     notes: list[str] = []
     placements: list[Placement] = []
     left_out: dict[str, int] = {}
+    found = _Found(placements, left_out, max_faces)
     for number, item in enumerate(build.findall(f"{{{CORE}}}item")):
         part = archive.part(_part_path(item, start)) if _has_path(item) else root_part
         transform = _transform(item.get("transform"), f"build item {number + 1}")
-        _place(archive, part, item.get("objectid"), transform, placements, left_out, 0, max_faces)
+        trail = (("", f"build item {number + 1}"),)
+        _place(archive, part, item.get("objectid"), transform, found, 0, trail)
     if left_out:
         kinds = ", ".join(f"{n} {kind}" for kind, n in sorted(left_out.items()))
         notes.append(f"objects left out of the analysis (not solids to print): {kinds}")
@@ -202,15 +204,23 @@ def _transform(text: str | None, where: str) -> np.ndarray:
     return affine(values)
 
 
+@dataclass
+class _Found:
+    """What resolving the build collects."""
+
+    placements: list[Placement]
+    left_out: dict[str, int]
+    max_faces: int | None
+
+
 def _place(
     archive: _Archive,
     part: _Part,
     object_id: str | None,
     transform: np.ndarray,
-    out: list[Placement],
-    left_out: dict[str, int],
+    found: _Found,
     depth: int,
-    max_faces: int | None,
+    trail: tuple[tuple[str, str], ...],
 ) -> None:
     """Append the placements of object `object_id` of `part` under `transform`."""
     if depth > MAX_DEPTH:
@@ -220,21 +230,22 @@ def _place(
         raise MeshReadError("MC003", f"3MF {part.path}: no object with id {object_id!r}")
     kind = obj.get("type", "model")
     if kind not in ("model", "solidsupport"):
-        left_out[kind] = left_out.get(kind, 0) + 1
+        found.left_out[kind] = found.left_out.get(kind, 0) + 1
         return
     name = obj.get("name") or f"object {object_id}"
+    trail = (*trail, (name, f"object {object_id}"))
     mesh = obj.find(f"{{{CORE}}}mesh")
     if mesh is not None:
-        vertices, triangles = _mesh_arrays(part, mesh, name, max_faces)
-        out.append(Placement(name, vertices, triangles, transform))
+        vertices, triangles = _mesh_arrays(part, mesh, name, found.max_faces)
+        names = " › ".join(dict.fromkeys(n for n, _ in trail if n))
+        ident = " › ".join(i for _, i in trail)
+        found.placements.append(Placement(names, ident, vertices, triangles, transform))
         return
     components = obj.find(f"{{{CORE}}}components")
     for component in components.findall(f"{{{CORE}}}component") if components is not None else []:
         target = archive.part(_part_path(component, part.path)) if _has_path(component) else part
         placed = transform @ _transform(component.get("transform"), f"component of {name}")
-        _place(
-            archive, target, component.get("objectid"), placed, out, left_out, depth + 1, max_faces
-        )
+        _place(archive, target, component.get("objectid"), placed, found, depth + 1, trail)
 
 
 def _block(part: _Part, element: Any, what: str) -> bytes:

@@ -25,7 +25,7 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
-from meshcheck.report.shared import sample_suffix, summary_sentence
+from meshcheck.report.shared import object_findings, sample_suffix, summary_sentence
 from meshcheck.report.text import printable
 
 COMMANDS = {"error": "error", "warning": "warning", "info": "notice"}
@@ -73,4 +73,10 @@ def render(
             message = printable(f.message) + sample_suffix(f.sample)
             kind = COMMANDS[f.severity.label]
             lines.append(command(kind, message, file=file, title=f"{f.code} {f.name}"))
+        for label, f in object_findings(report):
+            if quiet and f.severity < threshold:
+                continue
+            message = printable(f.message) + sample_suffix(f.sample)
+            title = f"{f.code} {f.name} › {printable(label)}"
+            lines.append(command(COMMANDS[f.severity.label], message, file=file, title=title))
     return "\n".join(lines) + "\n"

@@ -26,3 +26,27 @@ def summary_sentence(summary: dict[str, Any], fail_on: str) -> str:
         f"{summary['errors']} unreadable; {sev['error']} errors, {sev['warning']} warnings, "
         f"{sev['info']} info; {summary['failing']} failing at --fail-on {fail_on}" + known
     )
+
+
+def object_label(obj: dict[str, Any]) -> str:
+    """How a report names one object of a container: `Bracket (object 3)`."""
+    return f"{obj['name']} ({obj['id']})"
+
+
+def object_findings(report: Any) -> list[tuple[str, Any]]:
+    """(object label, Finding) for every finding of every object of a container file."""
+    from meshcheck.model import Finding, Severity
+
+    out = []
+    for obj in report.objects or ():
+        for f in obj["findings"]:
+            finding = Finding(
+                f["code"],
+                f["name"],
+                Severity.parse(f["severity"]),
+                f["message"],
+                int(f["count"]),
+                tuple(f["sample"]),
+            )
+            out.append((object_label(obj), finding))
+    return out

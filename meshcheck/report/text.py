@@ -115,12 +115,34 @@ def render(
             )
         if not quiet:
             lines.append("  " + _paint(_stats_line(report.stats), "bright_black", color))
+        lines.extend(_object_lines(report, quiet, color))
     if len(reports) > 1:
         lines.extend(_summary_table(reports, summary))
     lines.append(_summary_line(summary, options))
     if configs:
         lines.append(f"config: {', '.join(printable(c) for c in configs)}")
     return "\n".join(lines) + "\n"
+
+
+def _object_lines(report: Any, quiet: bool, color: bool) -> list[str]:
+    """A container's objects under its file: `  › Bracket (object 3): verdict`, then its
+    findings (sample ids are the object's own vertex and face numbers)."""
+    from meshcheck.report.shared import object_label, sample_suffix
+
+    lines = []
+    for obj in report.objects or ():
+        if quiet and not obj["findings"]:
+            continue
+        label = printable(object_label(obj))
+        lines.append(f"  › {_paint(label, None, color, True)}: {printable(obj['verdict'])}")
+        for f in obj["findings"]:
+            severity = f"{f['severity']:<7}"
+            lines.append(
+                f"      {_paint(severity, _STYLE[f['severity']], color)} "
+                f"{printable(f['code'])} {printable(f['name'])}: {printable(f['message'])}"
+                + _paint(sample_suffix(f["sample"]), "bright_black", color)
+            )
+    return lines
 
 
 def _summary_table(reports: Sequence[Any], summary: dict[str, Any]) -> list[str]:

@@ -243,3 +243,78 @@ def test_fix_reads_containers_and_says_what_it_drops(tmp_path: Path) -> None:
         fix, [str(FIXTURES / "mirrored_parts.3mf"), "-o", str(tmp_path / "x.3mf")]
     )
     assert refused.exit_code == 2 and "does not write 3MF yet" in refused.output
+
+
+def broken_second_object_3mf(tmp_path: Path) -> str:
+    """Two build items: a closed cube, and an open box (a cube without its last 2 faces)."""
+    cube = [(10 * x, 10 * y, 10 * z) for x, y, z in CUBE_V]
+    objects = (
+        f'<object id="1" name="Good">{threemf_mesh(cube, CUBE_T)}</object>'
+        f'<object id="2" name="Bracket">{threemf_mesh(cube, CUBE_T[:-2])}</object>'
+    )
+    build = '<item objectid="1"/><item objectid="2" transform="1 0 0 0 1 0 0 0 1 30 0 0"/>'
+    path = tmp_path / "part.3mf"
+    path.write_bytes(threemf_bytes(model(objects, build)))
+    return str(path)
+
+
+def test_each_object_has_its_own_record_named_in_every_format(tmp_path: Path) -> None:
+    from meshcheck.cli import main
+    from tests.conftest import split_runner
+
+    path = broken_second_object_3mf(tmp_path)
+    report = meshcheck.check_file(path)
+    good, bracket = report.objects
+    assert (good["name"], good["id"]) == ("Good", "build item 1 › object 1")
+    assert good["verdict"] == "closed oriented solid, genus 0, 1 component"
+    assert bracket["id"] == "build item 2 › object 2"
+    assert bracket["transform"][0] == [1.0, 0.0, 0.0, 30.0]
+    # the cube without its last quad (2 triangles): one square hole of 4 edges
+    assert bracket["stats"]["boundary_edges"] == 4 and bracket["stats"]["faces"] == 10
+    # sample ids are the object's own face numbers (10 faces: 0..9), not the merged file's
+    (holes,) = [f for f in bracket["findings"] if f["code"] == "MC101"]
+    assert max(holes["sample"]) <= 9
+    runner = split_runner()
+    text = runner.invoke(main, ["check", "--no-cache", path]).stdout
+    assert "  › Bracket (build item 2 › object 2): 1 hole" in text
+    github = runner.invoke(main, ["check", "--no-cache", "--format", "github", path]).stdout
+    assert "title=MC101 boundary-edge › Bracket (build item 2 › object 2)" in github
+    sarif = json.loads(
+        runner.invoke(main, ["check", "--no-cache", "--format", "sarif", path]).stdout
+    )
+    logical = [
+        loc["logicalLocations"][0]
+        for r in sarif["runs"][0]["results"]
+        for loc in r["locations"]
+        if "logicalLocations" in loc
+    ]
+    assert {"name": "Bracket", "kind": "object"}.items() <= logical[0].items()
+    assert logical[0]["fullyQualifiedName"].endswith("part.3mf › build item 2 › object 2")
+    junit = runner.invoke(main, ["check", "--no-cache", "--format", "junit", path]).stdout
+    from xml.etree import ElementTree
+
+    out = ElementTree.fromstring(junit).find(".//system-out")
+    assert out is not None and "› Bracket (build item 2 › object 2): 1 hole" in (out.text or "")
+
+
+def test_object_records_validate_and_survive_the_cache(tmp_path: Path) -> None:
+    import jsonschema
+
+    from meshcheck.batch.cache import record_problem
+    from meshcheck.report.json_report import schema_path
+
+    report = meshcheck.check_file(broken_second_object_3mf(tmp_path))
+    record = report.to_dict()
+    assert record_problem(record) is None
+    schema = json.loads(Path(schema_path()).read_text())
+    from meshcheck.options import CheckOptions
+    from meshcheck.report import summarize
+    from meshcheck.report.json_report import document
+
+    options = CheckOptions()
+    summary = summarize([report], options.fail_severity)
+    jsonschema.validate(document([report], options, summary), schema)
+    again = meshcheck.runner.FileReport.from_dict(record)
+    assert again.objects == report.objects
+    record["objects"][0]["name"] = "\x1b[31m"
+    assert record_problem(record) is not None  # a control character never comes back out
