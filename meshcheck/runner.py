@@ -136,9 +136,11 @@ def _object_record(path: str, options: CheckOptions, mesh: Any, part: Any) -> di
 
     vertices = slice(part.first_vertex, part.first_vertex + part.n_vertices)
     faces = mesh.faces[part.first_face : part.first_face + part.n_faces] - part.first_vertex
+    normals = mesh.vertex_normals[vertices] if mesh.vertex_normals is not None else None
     alone = Mesh(
         vertices=mesh.vertices[vertices],
         faces=faces,
+        vertex_normals=normals,
         source=replace(
             mesh.source, notes=(), polygons=part.n_faces, polygon_sizes={3: part.n_faces}
         ),

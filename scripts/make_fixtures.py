@@ -46,6 +46,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import base64
 import json
 import math
 import struct
@@ -1571,6 +1572,44 @@ def container_fixtures() -> Fixtures:
         ],
         "buffers": [{"byteLength": len(binary)}],
     }
+    # the unit cube with radial vertex normals (corner minus centre: outward at every corner of
+    # an outward face) and its first two triangles wound backwards: 2 faces whose three
+    # normals all point against their winding; the rest agree
+    flipped = [tuple(reversed(t)) for t in CUBE_T[:2]] + CUBE_T[2:]
+    corners = np.array(CUBE_V, dtype="<f4")
+    radial = (corners - 0.5).astype("<f4")
+    tri_bytes = np.array(flipped, dtype="<u2").reshape(-1).tobytes()
+    blob = corners.tobytes() + radial.tobytes() + tri_bytes
+    views = [(0, 96), (96, 96), (192, len(tri_bytes))]
+    gltf = {
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0, "scale": [0.01, 0.01, 0.01]}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3"},
+            {"bufferView": 1, "componentType": 5126, "count": 8, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5123, "count": 36, "type": "SCALAR"},
+        ],
+        "bufferViews": [{"buffer": 0, "byteOffset": o, "byteLength": n} for o, n in views],
+        "buffers": [
+            {
+                "byteLength": len(blob),
+                "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode(),
+            }
+        ],
+    }
+    out["flipped_normals.gltf"] = (
+        (json.dumps(gltf, indent=1, sort_keys=True) + "\n").encode(),
+        expect(
+            "glTF cube, radial vertex normals, first two triangles wound backwards: MC408 on 2",
+            vertices=8,
+            faces=12,
+            closed=True,
+            winding_consistent=False,
+            components=1,
+        ),
+    )
     out["instanced_cube.glb"] = (
         glb_bytes(document, binary),
         clean_closed(

@@ -53,6 +53,7 @@ _MODULE_NAMES = (
     "mc405_unexpected_components",
     "mc406_stl_normal_mismatch",
     "mc407_nested_solid",
+    "mc408_vertex_normal_mismatch",
     "mc501_zero_area_face",
     "mc502_needle_face",
     "mc503_suspicious_scale",

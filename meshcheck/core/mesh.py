@@ -60,3 +60,6 @@ class Mesh:
     stored_normals: np.ndarray | None = None
     corner_soup: bool = False  # faces[f] == (3f, 3f+1, 3f+2): STL, every corner its own vertex
     parts: tuple[Part, ...] = ()  # a container's placed objects (3MF, glTF); () for the rest
+    #: stored per-vertex normals (V,3) where the format carries them (glTF NORMAL), else None;
+    #: NaN rows for vertices whose primitive had none
+    vertex_normals: np.ndarray | None = None

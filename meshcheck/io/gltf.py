@@ -332,7 +332,7 @@ def _read(
         roots = [i for i in range(len(doc.list("nodes"))) if i not in children]
     placements: list[Placement] = []
     skipped: dict[str, int] = {}
-    meshes: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}
+    meshes: dict[int, list[tuple[int, np.ndarray, np.ndarray, np.ndarray | None]]] = {}
     stack = [(node, np.eye(4), 0) for node in roots]
     seen = 0
     while stack:
@@ -347,9 +347,9 @@ def _read(
             if mesh_index not in meshes:
                 meshes[mesh_index] = _mesh(doc, mesh_index, skipped, max_faces)
             name = str(doc.item("meshes", mesh_index).get("name") or f"mesh {mesh_index}")
-            for k, vertices, triangles in meshes[mesh_index]:
+            for k, vertices, triangles, normals in meshes[mesh_index]:
                 ident = f"node {index} › mesh {mesh_index} › primitive {k}"
-                placements.append(Placement(name, ident, vertices, triangles, matrix))
+                placements.append(Placement(name, ident, vertices, triangles, matrix, normals))
         for child in node.get("children", []):
             stack.append((child, matrix, depth + 1))
     notes.append(f"{len(placements)} primitive placement(s) from {len(meshes)} mesh(es)")
@@ -373,7 +373,7 @@ _MODES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips"}
 
 def _mesh(
     doc: _Document, index: Any, skipped: dict[str, int], max_faces: int | None
-) -> list[tuple[int, np.ndarray, np.ndarray]]:
+) -> list[tuple[int, np.ndarray, np.ndarray, np.ndarray | None]]:
     out = []
     for number, primitive in enumerate(doc.item("meshes", index).get("primitives", [])):
         if not isinstance(primitive, dict):
@@ -401,7 +401,15 @@ def _mesh(
             raise MeshReadError("MC008", f"glTF mesh {index}: above --max-faces {max_faces}")
         if indices.size and (indices.min() < 0 or indices.max() >= vertices.shape[0]):
             raise MeshReadError("MC003", f"glTF mesh {index}: an index names no vertex")
-        out.append((number, vertices, _triangles(mode, indices)))
+        normal = (primitive.get("attributes") or {}).get("NORMAL")
+        normals = None
+        if normal is not None:
+            normals = _accessor(doc, normal, ("VEC3",)).astype(np.float64)
+            if normals.shape != vertices.shape:
+                raise MeshReadError(
+                    "MC001", f"glTF mesh {index}: NORMAL and POSITION counts differ"
+                )
+        out.append((number, vertices, _triangles(mode, indices), normals))
     return out
 
 

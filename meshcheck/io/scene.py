@@ -28,6 +28,7 @@ class Placement:
     vertices: np.ndarray  # (V, 3) float64, object coordinates
     triangles: np.ndarray  # (F, 3) int64 into `vertices`
     transform: np.ndarray  # (4, 4) float64, column vectors: p' = T @ [p, 1]
+    normals: np.ndarray | None = None  # (V, 3) stored vertex normals (glTF NORMAL)
 
 
 def merge(
@@ -43,7 +44,7 @@ def merge(
         raise MeshReadError(
             "MC008", f"{total} triangles in the build, above --max-faces {max_faces}"
         )
-    vertices, faces = [], []
+    vertices, faces, normals = [], [], []
     offset = face_offset = 0
     mirrored = []
     parts = []
@@ -57,6 +58,11 @@ def merge(
             mirrored.append(placement.name)
         vertices.append(moved)
         faces.append(tris + offset)
+        if placement.normals is not None:  # normals move by the inverse transpose
+            with np.errstate(all="ignore"):
+                normals.append(placement.normals @ np.linalg.inv(matrix[:3, :3]))
+        else:
+            normals.append(np.full(moved.shape, np.nan))
         parts.append(
             Part(
                 placement.name,
@@ -92,6 +98,9 @@ def merge(
             unit=facts.unit,
         ),
         parts=tuple(parts),
+        vertex_normals=(
+            np.concatenate(normals) if any(p.normals is not None for p in placements) else None
+        ),
     )
 
 
