@@ -91,7 +91,7 @@ def _consensus_rows() -> list[dict]:
         return []
     with open(CORPUS / "CONSENSUS.tsv", newline="") as handle:
         rows = list(csv.DictReader(handle, delimiter="\t"))
-    return [r for r in rows if not r["path"].endswith(".glb")]  # glTF is not read (yet)
+    return rows  # every format in it is read now, glTF included
 
 
 @pytest.mark.skipif(not corpus_available(), reason="../shared/corpus is not present")
