@@ -44,10 +44,10 @@ MAX_MEMBERS = 10_000
 MAX_RATIO = 400  # uncompressed bytes read per byte of the file
 MAX_DEPTH = 32
 
-_BLOCK = re.compile(
-    rb"<(?P<tag>(?:[\w.-]+:)?(?:vertices|triangles))\b[^>]*?(?:/>|>(?P<body>.*?)</(?P=tag)\s*>)",
-    re.S,
-)
+_OPEN = re.compile(rb"<(?P<tag>(?:[\w.-]+:)?(?:vertices|triangles))\b[^>]*?(?P<empty>/?)>")
+_NUMERIC = b"0123456789.+-eE"
+#: every byte but those of a number becomes a space (for the fast path's whole-block parse)
+_TO_SPACES = bytes(c if c in _NUMERIC else 32 for c in range(256))
 
 
 def _attribute(name: bytes) -> re.Pattern[bytes]:
@@ -147,13 +147,8 @@ class _Archive:
         key = path.lower()
         if key not in self.parts:
             text = self.member(path)
-            blocks: list[bytes] = []
-
-            def hollow(match: re.Match[bytes]) -> bytes:  # one call per list, not per element
-                blocks.append(match.group("body") or b"")
-                return b"<%s meshcheck-block='%d'/>" % (match.group("tag"), len(blocks) - 1)
-
-            root = _parse(_BLOCK.sub(hollow, text), path)
+            hollowed, blocks = _hollow(text, path)
+            root = _parse(hollowed, path)
             if root.tag != f"{{{CORE}}}model":
                 raise MeshReadError(
                     "MC001", f"3MF part {path} is not a 3MF <model> (root {root.tag})"
@@ -169,6 +164,57 @@ class _Archive:
                 part.objects[obj.get("id", "")] = obj
             self.parts[key] = part
         return self.parts[key]
+
+
+def _hollow(text: bytes, path: str) -> tuple[bytes, list[bytes]]:
+    """The model XML with every <vertices>/<triangles> list replaced by an empty element that
+    names its block, and the blocks: the structure is then a small DOM, the lists stay bytes.
+    One step per list (per object), never per element."""
+    pieces, blocks, at = [], [], 0
+    for match in _OPEN.finditer(text):
+        if match.start() < at:  # inside a block already taken
+            continue
+        tag = match.group("tag")
+        if match.group("empty"):
+            body, end = b"", match.end()
+        else:
+            close = re.compile(rb"</" + re.escape(tag) + rb"\s*>").search(text, match.end())
+            if close is None:
+                raise MeshReadError("MC013", f"3MF part {path}: <{tag.decode()}> is never closed")
+            body, end = text[match.end() : close.start()], close.end()
+        pieces += [text[at : match.start()], b"<%s meshcheck-block='%d'/>" % (tag, len(blocks))]
+        blocks.append(body)
+        at = end
+    pieces.append(text[at:])
+    return b"".join(pieces), blocks
+
+
+def _fast_numbers(
+    block: bytes, element: bytes, names: tuple[bytes, ...], n: int, dtype: Any
+) -> Any:
+    """The attribute values of `n` elements written the common way — each element exactly
+    `<element a="…" b="…" c="…"/>` in that order, nothing else — as an (n, 3) array, parsed
+    in C; None when the block is written any other way (the general path reads it then).
+
+    Exact: the block minus its numbers and whitespace must equal that element's skeleton
+    repeated n times, so every value is where the parse takes it from."""
+    import warnings
+
+    marked = block
+    for k, name in enumerate(names):
+        marked = marked.replace(b" " + name + b"=", b" " + b"ABC"[k : k + 1] + b"=")
+    skeleton = marked.translate(None, delete=_NUMERIC + b" \t\r\n")
+    tag = element.translate(None, delete=_NUMERIC)
+    if skeleton != (b"<" + tag + b'A=""B=""C=""/>') * n:
+        return None
+    text = marked.replace(b"<" + element, b" ").translate(_TO_SPACES)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            values = np.fromstring(text, dtype=dtype, sep=" ")  # text mode: C parsing
+    except (ValueError, DeprecationWarning):
+        return None
+    return values.reshape(-1, 3) if values.size == 3 * n else None
 
 
 def _parse(data: bytes, path: str) -> Any:
@@ -268,15 +314,21 @@ def _mesh_arrays(
         raise MeshReadError(
             "MC008", f"{name}: {n_triangles} triangles, above --max-faces {max_faces}"
         )
-    columns = [pattern.findall(vertex_text) for pattern in (_X, _Y, _Z)]
-    if any(len(c) != n_vertices for c in columns):
-        raise MeshReadError("MC001", f"3MF {name}: a <vertex> lacks one of x, y, z")
-    corners = [pattern.findall(triangle_text) for pattern in (_V1, _V2, _V3)]
-    if any(len(c) != n_triangles for c in corners):
-        raise MeshReadError("MC001", f"3MF {name}: a <triangle> lacks one of v1, v2, v3")
+    vertices = _fast_numbers(vertex_text, b"vertex", (b"x", b"y", b"z"), n_vertices, np.float64)
+    triangles = _fast_numbers(
+        triangle_text, b"triangle", (b"v1", b"v2", b"v3"), n_triangles, np.int64
+    )
     try:
-        vertices = np.array(columns, dtype=np.bytes_).astype(np.float64).T.reshape(-1, 3)
-        triangles = np.array(corners, dtype=np.bytes_).astype(np.int64).T.reshape(-1, 3)
+        if vertices is None:  # any other layout: each attribute found by name
+            columns = [pattern.findall(vertex_text) for pattern in (_X, _Y, _Z)]
+            if any(len(c) != n_vertices for c in columns):
+                raise MeshReadError("MC001", f"3MF {name}: a <vertex> lacks one of x, y, z")
+            vertices = np.array(columns, dtype=np.bytes_).astype(np.float64).T.reshape(-1, 3)
+        if triangles is None:
+            corners = [pattern.findall(triangle_text) for pattern in (_V1, _V2, _V3)]
+            if any(len(c) != n_triangles for c in corners):
+                raise MeshReadError("MC001", f"3MF {name}: a <triangle> lacks one of v1, v2, v3")
+            triangles = np.array(corners, dtype=np.bytes_).astype(np.int64).T.reshape(-1, 3)
     except (ValueError, OverflowError):
         raise MeshReadError("MC001", f"3MF {name}: a coordinate or index is not a number") from None
     if triangles.size and (triangles.min() < 0 or triangles.max() >= n_vertices):

@@ -318,3 +318,32 @@ def test_object_records_validate_and_survive_the_cache(tmp_path: Path) -> None:
     assert again.objects == report.objects
     record["objects"][0]["name"] = "\x1b[31m"
     assert record_problem(record) is not None  # a control character never comes back out
+
+
+def test_fast_and_general_list_parsing_agree(tmp_path: Path) -> None:
+    """The C-parsed common layout and the by-name layout give the same arrays."""
+    from meshcheck.io.threemf import _fast_numbers
+
+    verts = [(0.5, -1.25e-3, 7), (2, 3, 4), (1e3, 0, -0)]
+    common = "".join(f'<vertex x="{x}" y="{y}" z="{z}"/>\n' for x, y, z in verts).encode()
+    fast = _fast_numbers(common, b"vertex", (b"x", b"y", b"z"), 3, np.float64)
+    assert fast is not None and fast.tolist() == [[0.5, -0.00125, 7], [2, 3, 4], [1000, 0, 0]]
+    # attributes in another order, or an extra attribute: not the common layout
+    shuffled = b'<vertex y="1" x="2" z="3"/>'
+    assert _fast_numbers(shuffled, b"vertex", (b"x", b"y", b"z"), 1, np.float64) is None
+    extra = b'<triangle v1="0" v2="1" v3="2" pid="4"/>'
+    assert _fast_numbers(extra, b"triangle", (b"v1", b"v2", b"v3"), 1, np.int64) is None
+    # and the whole reader gives the same mesh either way
+    cube = [(10 * x, 10 * y, 10 * z) for x, y, z in CUBE_V]
+    odd = "".join(f'<vertex z="{z}" x="{x}" y="{y}"/>' for x, y, z in cube)
+    odd_tris = "".join(f'<triangle v3="{c}" v1="{a}" v2="{b}" p1="0"/>' for a, b, c in CUBE_T)
+    odd_model = model(
+        f'<object id="1"><mesh><vertices>{odd}</vertices><triangles>{odd_tris}</triangles>'
+        "</mesh></object>",
+        '<item objectid="1"/>',
+    )
+    plain = check(
+        tmp_path, "plain.3mf", threemf_bytes(model(cube_object(), '<item objectid="1"/>'))
+    )
+    other = check(tmp_path, "odd.3mf", threemf_bytes(odd_model))
+    assert plain.stats == other.stats and plain.stats["volume"] == pytest.approx(1000.0)
