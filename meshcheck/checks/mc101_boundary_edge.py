@@ -8,6 +8,9 @@ Why it matters:
     A solid for printing must be closed: a slicer cannot tell inside from outside across a
     hole and fills, skips or bridges layers unpredictably. For simulation, an open surface
     encloses no volume.
+    A 3MF model object must be closed: the 3MF Core specification requires every `model`
+    object to be a closed, consistently oriented 2-manifold, so a hole makes the file non-
+    conforming, not only hard to print.
 
 Example:
     `fixtures/open_box.obj` (one 4-edge hole).

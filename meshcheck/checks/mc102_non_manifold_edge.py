@@ -7,6 +7,8 @@ What it detects:
 Why it matters:
     Across such an edge there is no single "other side": slicers, boolean operations and
     offsetting all assume every edge separates exactly two faces.
+    The 3MF Core specification requires `model` objects to be 2-manifold: a 3MF with a
+    non-manifold edge does not conform.
 
 Example:
     `fixtures/fin.obj`, `fixtures/two_cubes_sharing_edge.obj`.

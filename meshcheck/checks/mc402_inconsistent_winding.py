@@ -8,6 +8,8 @@ What it detects:
 Why it matters:
     Normals point in and out at random: slicers fill the wrong side, renderers cull visible
     faces, the signed volume is wrong.
+    The 3MF Core specification requires `model` objects to be consistently oriented
+    (counter-clockwise seen from outside), as glTF requires of its front faces.
 
 Example:
     `fixtures/flipped_face.obj`.
