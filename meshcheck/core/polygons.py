@@ -475,6 +475,11 @@ def _separate_shared_ears(out: np.ndarray, shape: PolygonTopology) -> None:
     rows = np.flatnonzero(np.repeat(sizes >= 4, sizes - 2))
     if rows.size < 2:
         return
+    # such an ear's middle vertex lies on exactly two polygons: only rows with one can repeat
+    on_two = np.bincount(shape.cycles, minlength=int(out.max()) + 1 if out.size else 0) == 2
+    rows = rows[on_two[out[rows]].any(axis=1)]
+    if rows.size < 2:
+        return
     polygon = shape.polygon_of_fan[rows]
     key = np.sort(out[rows], axis=1)
     _, group, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)

@@ -88,24 +88,63 @@ def self_intersecting_pairs(
         raise ValueError("face index out of range")
     empty = np.zeros((0, 2), dtype=np.int64)
     kernels = _kernels() if _want_kernels(n_faces, use_kernels) else None
-    mesh = _prepare(V, F, g, kernels)
+    mesh = _prepare(V, F, g) if kernels is None else _prepare_compiled(V, F, g, kernels)
     if mesh is None:
         return empty
     found: list[IntArray] = []
-    for level in np.unique(mesh.level):
-        ent = _level_entries(mesh, int(level), kernels)
-        if kernels is not None:
-            found.extend(_kernel_level(kernels, mesh, ent))
+    numpy_levels: list[int] = []
+    kernel_levels: list[int] = []
+    for level in np.flatnonzero(np.bincount(mesh.level)):
+        if kernels is not None and _grid(mesh, int(level))[2]:
+            kernel_levels.append(int(level))
         else:
-            for rows, partners in _candidate_chunks(ent):
-                fa = ent.face[rows]
-                fb = ent.face[partners]
-                keep = _broad_filter(mesh, ent, fa, fb, ent.key[rows])
-                fa, fb = fa[keep], fb[keep]
-                hit = _narrow(mesh, fa, fb)
-                found.append(np.stack([fa[hit], fb[hit]], axis=1))
+            numpy_levels.append(int(level))
+    if kernel_levels:
+        assert kernels is not None
+        # the levels' (serial) bucketing runs on a thread each for big meshes
+        workers = min(len(kernel_levels), _workers()) if len(mesh.box) >= THREADED_FACES else 1
+        if workers == 1:
+            for lv in kernel_levels:
+                found.extend(_kernel_pairs(kernels, mesh, _kernel_entries(kernels, mesh, lv)))
+        else:
+            with ThreadPoolExecutor(workers) as pool:
+                grids = pool.map(lambda lv: _kernel_entries(kernels, mesh, lv), kernel_levels)
+                for grid in grids:
+                    found.extend(_kernel_pairs(kernels, mesh, grid))
+    found.extend(_numpy_levels(mesh, numpy_levels))
     pairs = np.concatenate(found) if found else empty
     return _group_pairs(mesh.grp[pairs[:, 0]], mesh.grp[pairs[:, 1]])
+
+
+def _numpy_levels(mesh: _Mesh, levels: list[int]) -> Iterator[IntArray]:
+    """The pairs found on these grid levels by the numpy broad and narrow phases; the
+    candidates of several levels are decided together (up to `CHUNK_PAIRS` at a time), which
+    matters for small meshes, where the narrow phase's cost is its number of numpy calls."""
+    fas: list[IntArray] = []
+    fbs: list[IntArray] = []
+    held = 0
+
+    def decide() -> IntArray:
+        fa, fb = np.concatenate(fas), np.concatenate(fbs)
+        fas.clear()
+        fbs.clear()
+        hit = _narrow(mesh, fa, fb)
+        return np.stack([fa[hit], fb[hit]], axis=1)
+
+    for level in levels:
+        ent = _level_entries(mesh, level)
+        for rows, partners in _candidate_chunks(ent):
+            fa = ent.face[rows]
+            fb = ent.face[partners]
+            keep = _broad_filter(mesh, ent, fa, fb, ent.key[rows])
+            fas.append(fa[keep])
+            fbs.append(fb[keep])
+            held += len(keep)
+            if held >= CHUNK_PAIRS:
+                yield decide()
+                held = 0
+    if fas:
+        yield decide()
 
 
 def self_intersection_summary(pairs: NDArray[Any], n_groups: int) -> tuple[int, IntArray]:
@@ -136,6 +175,7 @@ class _Mesh:
     grp: IntArray  # (K,) group id
     level: IntArray  # (K,) grid level
     origin: FloatArray  # (3,) low corner of all boxes
+    upper: FloatArray  # (3,) high corner of all boxes
     cell: float  # cell size of level 0
 
 
@@ -209,24 +249,28 @@ def _max3(P: FloatArray) -> FloatArray:
     return np.maximum(np.maximum(P[:, 0], P[:, 1]), P[:, 2])
 
 
-def _prepare(
-    V: FloatArray, F: IntArray, g: IntArray, kernels: ModuleType | None = None
-) -> _Mesh | None:
+def _cell_size(ext: FloatArray, span: float) -> float:
+    """Cell size of level 0 from the faces' largest box extents and the boxes' span."""
+    k = int(CELL_QUANTILE * (len(ext) - 1))  # the lower quantile: np.quantile costs ~0.1 ms
+    cell = float(np.partition(ext, k)[k])
+    cell = max(cell, span * MIN_CELL_FRACTION)
+    if not cell > 0.0:  # every box collapsed to a point by the (monotone) box scaling
+        cell = 1.0
+    return cell
+
+
+def _prepare(V: FloatArray, F: IntArray, g: IntArray) -> _Mesh | None:
     V, Vbox = _scaled(V)
     distinct = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 0] != F[:, 2])
     if not distinct.all():
         F, g = F[distinct], g[distinct]
     P = V[F]
     Pbox = P if Vbox is V else Vbox[F]
-    if kernels is not None:
-        planes, axis, orient, box = kernels.face_terms(P, Pbox)
-        _exact_axes(P, axis, orient)
-    else:
-        planes = pr.plane_terms(P[:, 0], P[:, 1], P[:, 2]).packed
-        axis, orient = _face_axes(P, planes)
-        box = np.empty((len(F), 6), dtype=np.float64)
-        box[:, 0:3] = _min3(Pbox)
-        box[:, 3:6] = _max3(Pbox)
+    planes = pr.plane_terms(P[:, 0], P[:, 1], P[:, 2]).packed
+    axis, orient = _face_axes(P, planes)
+    box = np.empty((len(F), 6), dtype=np.float64)
+    box[:, 0:3] = _min3(Pbox)
+    box[:, 3:6] = _max3(Pbox)
     ok = orient != 0
     if ok.sum() < 2:
         return None
@@ -235,11 +279,8 @@ def _prepare(
     lo, hi = box[:, 0:3], box[:, 3:6]
     ext = _max3(hi - lo)
     origin = lo.min(axis=0)
-    span = float((hi.max(axis=0) - origin).max())
-    cell = float(np.quantile(ext, CELL_QUANTILE))
-    cell = max(cell, span * MIN_CELL_FRACTION)
-    if not cell > 0.0:  # every box collapsed to a point by the (monotone) box scaling
-        cell = 1.0
+    upper = hi.max(axis=0)
+    cell = _cell_size(ext, float((upper - origin).max()))
     with np.errstate(divide="ignore"):
         level = np.maximum(np.ceil(np.log2(ext / cell)), 0.0).astype(np.int64)
     return _Mesh(
@@ -255,6 +296,66 @@ def _prepare(
         grp=np.ascontiguousarray(g),
         level=level,
         origin=origin,
+        upper=upper,
+        cell=cell,
+    )
+
+
+def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: ModuleType) -> _Mesh | None:
+    """= `_prepare` through the compiled kernels, the faces renumbered in spatial order (the
+    same faces, hence the same answers; the group ids map the pairs back).
+
+    Big meshes are split over a few threads. The exact axes of the faces the filter cannot
+    decide are computed as in `_prepare`."""
+    Vt, Vb = _scaled(V)
+    n = len(F)
+    box = np.empty((n, 6), dtype=np.float64)
+    ext = np.empty(n, dtype=np.float64)
+    axis = np.empty(n, dtype=np.int8)
+    orient = np.empty(n, dtype=np.int8)
+    _in_ranges(n, lambda a, b: kernels.face_filter(Vt, Vb, F, a, b, box, ext, axis, orient))
+    todo = np.flatnonzero(axis == 3)
+    if len(todo):
+        ax = np.zeros(len(todo), dtype=np.int8)
+        ori = np.zeros(len(todo), dtype=np.int8)
+        _exact_axes(Vt[F[todo]], ax, ori)
+        axis[todo], orient[todo] = ax, ori
+    n_ok, origin, upper = kernels.box_stats(box, orient)
+    if n_ok < 2:
+        return None
+    cell = _cell_size(ext if n_ok == n else ext[orient != 0], float((upper - origin).max()))
+    inv, dims, linear = _grid_of(origin, upper, cell)
+    if linear:
+        perm = kernels.spatial_order(box, orient, origin, inv, np.array(dims, dtype=np.int64))
+    else:
+        perm = np.flatnonzero(orient != 0)
+    idx = np.empty((n_ok, 3), dtype=np.int64)
+    pos = np.empty((n_ok, 3, 3), dtype=np.float64)
+    fbox = np.empty((n_ok, 6), dtype=np.float64)
+    planes = np.empty((n_ok, 10), dtype=np.float64)
+    fax = np.empty(n_ok, dtype=np.int8)
+    fori = np.empty(n_ok, dtype=np.int8)
+    grp = np.empty(n_ok, dtype=np.int64)
+    level = np.empty(n_ok, dtype=np.int64)
+    out = (idx, pos, fbox, planes, fax, fori, grp, level)
+    _in_ranges(
+        n_ok,
+        lambda a, b: kernels.gather_faces(Vt, F, g, box, ext, axis, orient, perm, cell, a, b, *out),
+    )
+    return _Mesh(
+        idx=idx,
+        pos=pos,
+        box=fbox,
+        boxT=fbox.T,  # views: only the exact fallback on a few pairs reads them
+        planes=planes,
+        planesT=planes.T,
+        posflat=pos.reshape(-1, 3),
+        axis=fax,
+        orient=fori,
+        grp=grp,
+        level=level,
+        origin=origin,
+        upper=upper,
         cell=cell,
     )
 
@@ -317,28 +418,29 @@ def _face_entries(
     return _keys(c, dims, linear), face
 
 
-def _level_entries(mesh: _Mesh, level: int, kernels: ModuleType | None = None) -> _Entries:
-    """Entries of the faces native to `level`, plus those of finer faces in the same cells.
-
-    With `kernels` (and exact cell numbers) the entries are generated and sorted by the
-    compiled equivalents: the order within a bucket may differ, which changes nothing."""
-    inv = 1.0 / (mesh.cell * 2.0**level)
-    hi = mesh.box[:, 3:6].max(axis=0)
-    top = _cell_coords(hi[None, :], mesh.origin, inv)[0] + 1
+def _grid_of(
+    origin: FloatArray, upper: FloatArray, cell: float
+) -> tuple[float, tuple[int, int, int], bool]:
+    """(1 / cell size, cells per axis, whether cell numbers fit in int64) of one grid."""
+    inv = 1.0 / cell
+    top = _cell_coords(upper[None, :], origin, inv)[0] + 1
     dims = (int(top[0]), int(top[1]), int(top[2]))
-    linear = dims[0] * dims[1] * dims[2] < (1 << 62)
+    return inv, dims, dims[0] * dims[1] * dims[2] < (1 << 62)
+
+
+def _grid(mesh: _Mesh, level: int) -> tuple[float, tuple[int, int, int], bool]:
+    return _grid_of(mesh.origin, mesh.upper, mesh.cell * 2.0**level)
+
+
+def _level_entries(mesh: _Mesh, level: int) -> _Entries:
+    """Entries of the faces native to `level`, plus those of finer faces in the same cells."""
+    inv, dims, linear = _grid(mesh, level)
     native_faces = np.flatnonzero(mesh.level == level)
     finer_faces = np.flatnonzero(mesh.level < level)
     keys: list[IntArray] = []
     faces: list[IntArray] = []
-    compiled = kernels is not None and linear
-    dims_arr = np.array(dims, dtype=np.int64)
 
     def entries(sel: IntArray) -> tuple[IntArray, IntArray]:
-        if compiled:
-            assert kernels is not None
-            k, f = kernels.cell_entries(mesh.box, sel, mesh.origin, inv, dims_arr, linear)
-            return k, f
         return _face_entries(mesh.box, sel, mesh.origin, inv, dims, linear)
 
     for s in range(0, len(native_faces), CHUNK_FACES):
@@ -358,10 +460,7 @@ def _level_entries(mesh: _Mesh, level: int, kernels: ModuleType | None = None) -
     face = np.concatenate(faces)
     finer = np.ones(len(key), dtype=np.int64)
     finer[:n_native] = 0
-    if compiled:
-        assert kernels is not None
-        order = kernels.radix_order(key * 2 + finer)
-    elif linear:
+    if linear:
         order = np.argsort(key * 2 + finer)
     else:
         # merged cells: a face may cover two cells of one bucket; keep one entry per bucket
@@ -795,39 +894,66 @@ def _kernels() -> ModuleType | None:
 
 #: grid entries of a level from which its pairs are searched on several threads
 THREADED_ENTRIES = 200_000
+#: a level's entries are bucketed by a counting sort over all its cells up to this many
+#: cells per face (4 + 1 bytes per cell), else by a radix sort of the entries
+DENSE_CELLS_PER_FACE = 32
+#: faces from which the preparation runs on several threads
+THREADED_FACES = 100_000
 
 
-def _kernel_level(kernels: ModuleType, mesh: _Mesh, ent: _Entries) -> list[IntArray]:
-    """Candidate pairs of one level through the compiled broad + narrow phase; the pairs it
-    cannot decide with the filters alone go through the exact numpy narrow phase."""
-    n_buckets = len(ent.starts) - 1
+def _workers() -> int:
+    """Threads allowed: the CPUs this process may run on, at most 8."""
+    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(allowed or 1, 8))
+
+
+def _in_ranges(n: int, fn: Any) -> None:
+    """fn(a, b) over a split of range(n): on a few threads for big n (the kernels release the
+    GIL and write disjoint rows), else at once."""
+    workers = _workers() if n >= THREADED_FACES else 1
+    if workers == 1:
+        fn(0, n)
+        return
+    cuts = [n * k // workers for k in range(workers + 1)]
+    with ThreadPoolExecutor(workers) as pool:
+        list(pool.map(lambda k: fn(cuts[k], cuts[k + 1]), range(workers)))
+
+
+def _kernel_entries(kernels: ModuleType, mesh: _Mesh, level: int) -> tuple[Any, ...]:
+    """(starts, face, corner, native) of one level with exact cell numbers (compiled)."""
+    inv, dims, _ = _grid(mesh, level)
+    grid = (mesh.box, mesh.level, level, mesh.origin, inv, np.array(dims, dtype=np.int64))
+    n_cells = dims[0] * dims[1] * dims[2]
+    ok = False
+    if n_cells <= DENSE_CELLS_PER_FACE * len(mesh.box) + (1 << 22):
+        cnt = np.zeros(n_cells, dtype=np.int32)
+        mark = np.zeros(n_cells, dtype=np.uint8)
+        starts, face, corner, native, ok = kernels.level_entries_dense(*grid, cnt, mark)
+        del cnt, mark
+    if not ok:
+        starts, face, corner, native = kernels.level_entries(*grid)
+    return starts, face, corner, native
+
+
+def _kernel_pairs(kernels: ModuleType, mesh: _Mesh, grid: tuple[Any, ...]) -> list[IntArray]:
+    """Pairs of one level through the compiled broad + narrow phase; the pairs it cannot
+    decide with the filters alone go through the exact numpy narrow phase."""
+    starts, face, corner, native = grid
+    n_buckets = len(starts) - 1
     if n_buckets <= 0:
         return []
     # threads pay off on big levels only: starting them costs ~1 ms per level
-    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    workers = max(1, min(allowed or 1, 8)) if len(ent.face) >= THREADED_ENTRIES else 1
-    sizes = np.diff(ent.starts).astype(np.float64)
-    work = np.cumsum(sizes * sizes)
-    cuts = np.searchsorted(work, work[-1] * np.arange(1, workers) / workers)
-    bounds = np.unique(np.concatenate([[0], cuts, [n_buckets]]))
-    args = (
-        ent.starts,
-        ent.key,
-        ent.face,
-        ent.native,
-        mesh.box,
-        mesh.grp,
-        mesh.idx,
-        mesh.pos,
-        mesh.planes,
-        mesh.axis,
-        mesh.orient,
-        ent.origin,
-        ent.inv,
-        np.array(ent.dims, dtype=np.int64),
-        ent.linear,
-    )
-    ranges = [(int(b0), int(b1)) for b0, b1 in itertools.pairwise(bounds)]
+    workers = _workers() if len(face) >= THREADED_ENTRIES else 1
+    if workers > 1:
+        sizes = np.diff(starts).astype(np.float64)
+        work = np.cumsum(sizes * sizes)
+        cuts = np.searchsorted(work, work[-1] * np.arange(1, workers) / workers)
+        bounds = np.unique(np.concatenate([[0], cuts, [n_buckets]]))
+        ranges = [(int(b0), int(b1)) for b0, b1 in itertools.pairwise(bounds)]
+    else:
+        ranges = [(0, n_buckets)]
+    args: tuple[Any, ...] = (starts, face, corner, native, mesh.box, mesh.grp, mesh.idx)
+    args += (mesh.pos, mesh.planes, mesh.axis, mesh.orient)
 
     def run(b: tuple[int, int]) -> tuple[IntArray, IntArray]:
         hits, undecided = kernels.level_pairs(*args, b[0], b[1])

@@ -170,7 +170,9 @@ def _hollow(text: bytes, path: str) -> tuple[bytes, list[bytes]]:
     """The model XML with every <vertices>/<triangles> list replaced by an empty element that
     names its block, and the blocks: the structure is then a small DOM, the lists stay bytes.
     One step per list (per object), never per element."""
-    pieces, blocks, at = [], [], 0
+    pieces: list[bytes] = []
+    blocks: list[bytes] = []
+    at = 0
     for match in _OPEN.finditer(text):
         if match.start() < at:  # inside a block already taken
             continue

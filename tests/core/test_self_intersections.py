@@ -572,19 +572,148 @@ def test_reference_sanity():
     assert math.isclose(float(_fraction_orient3d(*T0, (0, 0, 1))), 1.0)
 
 
+def _random_faces(seed, n=400):
+    """Random triangles plus degenerate ones: repeated indices, exactly collinear corners,
+    nearly collinear ones (left to exact arithmetic), tiny and huge coordinates."""
+    rng = np.random.default_rng(seed)
+    V = rng.normal(size=(3 * n, 3))
+    F = np.arange(3 * n, dtype=np.int64).reshape(n, 3)
+    F[:20, 2] = F[:20, 0]  # repeated index
+    V[F[20:40, 2]] = 2 * V[F[20:40, 1]] - V[F[20:40, 0]]  # exactly collinear
+    V[F[40:60, 2]] = V[F[40:60, 0]] + np.ldexp(1.0, -60)  # nearly coincident corners
+    V[F[60:80]] *= 1e-290  # below the filters' range guard
+    rng.shuffle(F)
+    return V, F
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+@pytest.mark.parametrize("seed", range(3))
+def test_compiled_prepare_equals_numpy(seed, monkeypatch):
+    k = si._kernels()
+    V, F = _random_faces(seed)
+    g = np.arange(len(F), dtype=np.int64)
+    ref = si._prepare(V, F, g)
+    for threaded in (False, True):
+        if threaded:  # the split over threads writes the same rows
+            monkeypatch.setattr(si, "THREADED_FACES", 10)
+        got = si._prepare_compiled(V, F, g, k)
+        assert got is not None and ref is not None
+        order = np.argsort(got.grp)
+        np.testing.assert_array_equal(got.grp[order], ref.grp)
+        for name in ("idx", "pos", "box", "planes", "axis", "orient", "level", "posflat"):
+            a, b = getattr(got, name), getattr(ref, name)
+            if name == "posflat":
+                a, b = a.reshape(-1, 3, 3), b.reshape(-1, 3, 3)
+            np.testing.assert_array_equal(a[order], b, err_msg=name)
+        np.testing.assert_array_equal(got.boxT[:, order], ref.boxT)
+        np.testing.assert_array_equal(got.planesT[:, order], ref.planesT)
+        np.testing.assert_array_equal(got.origin, ref.origin)
+        np.testing.assert_array_equal(got.upper, ref.upper)
+        assert got.cell == ref.cell
+        # spatial order: the faces' low corners' cells of level 0 are sorted
+        inv, dims, _ = si._grid(got, 0)
+        c = si._cell_coords(got.box[:, :3], got.origin, inv)
+        key = c[:, 0] + dims[0] * (c[:, 1] + dims[1] * c[:, 2])
+        assert (np.diff(key) >= 0).all()
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+def test_compiled_prepare_degenerate_inputs():
+    k = si._kernels()
+    V = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0]], dtype=np.float64)
+    g = np.arange(3, dtype=np.int64)
+    # only one face with area: nothing to pair
+    F = np.array([[0, 1, 2], [0, 0, 3], [0, 1, 3]], dtype=np.int64)
+    assert si._prepare_compiled(V, F, g, k) is None and si._prepare(V, F, g) is None
+    # all boxes collapse to a point (the same point): cell size 1
+    W = np.ldexp(np.array([[1, 1, 1], [1, 1, 1], [1, 1, 1], [1, 1, 1]], dtype=np.float64), 0)
+    F = np.array([[0, 1, 2], [1, 2, 3]], dtype=np.int64)
+    assert si._prepare_compiled(W, F, g[:2], k) is None  # coincident corners: no area
+
+
 @pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
 def test_kernel_pieces_equal_numpy():
     k = si._kernels()
     rng = np.random.default_rng(3)
-    P = rng.normal(size=(500, 3, 3))
-    P[:50, 2] = P[:50, 0]  # degenerate: the filter leaves these to exact arithmetic
-    planes, axis, orient, box = k.face_terms(P, P)
-    np.testing.assert_array_equal(planes, pr.plane_terms(P[:, 0], P[:, 1], P[:, 2]).packed)
-    si._exact_axes(P, axis, orient)
-    ax2, or2 = si._face_axes(P, planes)
-    np.testing.assert_array_equal(orient, or2)
-    np.testing.assert_array_equal(axis[orient != 0], ax2[or2 != 0])
-    assert (orient[:50] == 0).all() and (orient[50:] != 0).all()
-    np.testing.assert_array_equal(box[:, :3], P.min(axis=1))
     keys = rng.integers(0, 1 << 40, size=10_000) // 7
-    np.testing.assert_array_equal(k.radix_order(keys), np.argsort(keys, kind="stable"))
+    vals = np.arange(len(keys), dtype=np.int64)
+    sk, sv = k.sort_pairs(keys, vals)
+    np.testing.assert_array_equal(sv, np.argsort(keys, kind="stable"))
+    np.testing.assert_array_equal(sk, np.sort(keys))
+    sk, sv = k.sort_pairs(np.zeros(5, dtype=np.int64), vals[:5])
+    np.testing.assert_array_equal(sv, vals[:5])
+
+
+def _bucket_sets(starts, face, native):
+    return sorted(
+        (tuple(sorted(face[a:b][native[a:b]])), tuple(sorted(face[a:b][~native[a:b]])))
+        for a, b in itertools.pairwise(starts)
+    )
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+def test_compiled_entries_equal_numpy():
+    k = si._kernels()
+    V, F = _perturbed_cluster(5, n=200)
+    giant = np.array([(-5, -5, 0.3), (6, -4, 0.3), (-4, 6, 0.3)])
+    W = np.vstack([V, giant])
+    FF = np.vstack([F, [[len(V), len(V) + 1, len(V) + 2]]])
+    mesh = si._prepare_compiled(W, FF, np.arange(len(FF), dtype=np.int64), k)
+    assert mesh is not None
+    levels = np.flatnonzero(np.bincount(mesh.level))
+    assert len(levels) > 1
+    for level in levels:
+        ent = si._level_entries(mesh, int(level))
+        ref = _bucket_sets(ent.starts, ent.face, ent.native)
+        inv, dims, linear = si._grid(mesh, int(level))
+        assert linear
+        grid = (mesh.box, mesh.level, int(level), mesh.origin, inv, np.array(dims))
+        n_cells = dims[0] * dims[1] * dims[2]
+        cnt, mark = np.zeros(n_cells, np.int32), np.zeros(n_cells, np.uint8)
+        dense = k.level_entries_dense(*grid, cnt, mark)
+        assert dense[4]
+        for starts, face, corner, native in (dense[:4], k.level_entries(*grid)):
+            assert _bucket_sets(starts, face, native) == ref
+            # natives first in each bucket; corner bits = cell of the box's low corner
+            for a, b in itertools.pairwise(starts):
+                assert native[a] and not np.any(np.diff(native[a:b].astype(int)) > 0)
+            c0 = si._cell_coords(mesh.box[face, :3], mesh.origin, inv)
+            bits = np.zeros(len(face), dtype=np.uint8)
+            for a, b in itertools.pairwise(starts):
+                cell = _common_cell(mesh, face[a:b], inv)
+                for ax in range(3):
+                    bits[a:b] |= ((c0[a:b, ax] == cell[ax]) << ax).astype(np.uint8)
+            np.testing.assert_array_equal(corner, bits)
+
+
+def _common_cell(mesh, faces, inv):
+    """The one cell that all these faces' boxes cover (a bucket's cell)."""
+    lo = si._cell_coords(mesh.box[faces, :3], mesh.origin, inv).max(axis=0)
+    hi = si._cell_coords(mesh.box[faces, 3:], mesh.origin, inv).min(axis=0)
+    assert (lo == hi).all()
+    return lo
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+def test_compiled_fallbacks_and_threads_same_answer(monkeypatch):
+    P, F = _torus(40, 20)
+    Q, G = _torus(40, 20, shift=(0.5, 0.25, 0.125))
+    V, FF = np.vstack([P, Q]), np.vstack([F, G + len(P)])
+    base = run(V, FF)
+    assert len(base) > 0
+    np.testing.assert_array_equal(run(V, FF, kernels=True), base)
+    monkeypatch.setattr(si, "DENSE_CELLS_PER_FACE", -(1 << 30))  # radix-sorted entries
+    np.testing.assert_array_equal(run(V, FF, kernels=True), base)
+    monkeypatch.setattr(si, "THREADED_FACES", 10)
+    monkeypatch.setattr(si, "THREADED_ENTRIES", 10)
+    monkeypatch.setattr(si, "_workers", lambda: 3)
+    np.testing.assert_array_equal(run(V, FF, kernels=True), base)
+    monkeypatch.setattr(si, "DENSE_CELLS_PER_FACE", 32)
+    np.testing.assert_array_equal(run(V, FF, kernels=True), base)
+    # shuffled faces and vertices: renumbering changes nothing
+    rng = np.random.default_rng(1)
+    perm = rng.permutation(len(FF))
+    got = run(V, FF[perm], kernels=True)
+    want = np.sort(np.argsort(perm)[base], axis=1)
+    want = want[np.lexsort(want.T[::-1])]
+    np.testing.assert_array_equal(got, want)
