@@ -103,6 +103,9 @@ def _context():
 #: batches from this many files load the compiled self-intersection kernels once, before the
 #: workers fork (~0.6 s), instead of running each small file on the numpy path (~10× slower)
 PRELOAD_FILES = 32
+#: when numba's cache is cold (a fresh install) loading them compiles for ~15 s: only a batch
+#: this big repays that on small files (~8 ms saved per file)
+PRELOAD_FILES_COLD = 2000
 
 
 def run_batch(
@@ -122,7 +125,9 @@ def run_batch(
     if len(paths) >= PRELOAD_FILES and ctx.get_start_method() == "fork":
         from meshcheck.core import self_intersections
 
-        self_intersections.preload()  # forked workers inherit the loaded kernels
+        warm = self_intersections.kernels_cached()
+        if warm or len(paths) >= PRELOAD_FILES_COLD:
+            self_intersections.preload()  # forked workers inherit the loaded kernels
     results: list[Any] = [None] * len(paths)
     pending = list(enumerate(paths))[::-1]  # pop() from the end keeps input order
     workers: list[_Worker] = []

@@ -862,6 +862,15 @@ def _want_kernels(n_faces: int, use_kernels: bool | None) -> bool:
     return n_faces >= KERNEL_MIN_FACES or _kernel_module is not None
 
 
+def kernels_cached() -> bool:
+    """Whether numba's cache already holds the compiled kernels (a fresh install has none:
+    the first load compiles for ~15 s, which only a big batch or a big mesh repays)."""
+    import glob
+
+    folder = os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__")
+    return bool(glob.glob(os.path.join(folder, "_numba_self_intersections.*.nbi")))
+
+
 def preload() -> bool:
     """Load (and warm) the kernels now, e.g. in a batch supervisor before it forks workers,
     so small files run the compiled path without each worker paying numba's import."""

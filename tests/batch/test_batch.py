@@ -12,6 +12,7 @@ from click.testing import CliRunner
 
 import meshcheck.runner
 from meshcheck.cli import main
+from meshcheck.options import CheckOptions
 from tests.conftest import FIXTURES, split_runner
 
 
@@ -290,3 +291,21 @@ def test_a_crashing_worker_prints_no_fault_dump(tmp_path) -> None:
     )
     assert result.returncode == 1 and "MC014" in result.stdout, result.stdout + result.stderr
     assert "Fatal Python error" not in result.stderr, result.stderr
+
+
+def test_a_cold_kernel_cache_is_not_compiled_for_a_small_batch(tmp_path, monkeypatch) -> None:
+    """A fresh install has no compiled self-intersection kernels: a batch of small files must
+    not pay ~15 s of compiling for them (it runs the numpy path); a warm cache is used."""
+    from meshcheck.batch import run as batch_run
+    from meshcheck.core import self_intersections
+
+    loads: list[bool] = []
+    monkeypatch.setattr(self_intersections, "preload", lambda: loads.append(True) or True)
+    paths = [str(FIXTURES / "tetrahedron.stl")] * batch_run.PRELOAD_FILES
+    options = CheckOptions()
+    monkeypatch.setattr(self_intersections, "kernels_cached", lambda: False)
+    batch_run.run_batch(paths, lambda _p: options, jobs=1, timeout=60)
+    assert loads == []
+    monkeypatch.setattr(self_intersections, "kernels_cached", lambda: True)
+    batch_run.run_batch(paths, lambda _p: options, jobs=1, timeout=60)
+    assert loads == [True]
