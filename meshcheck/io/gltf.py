@@ -296,7 +296,16 @@ def _triangles(mode: int, indices: np.ndarray) -> np.ndarray:
     return np.stack([np.full(n - 2, indices[0]), indices[k + 1], indices[k + 2]], axis=1)
 
 
-def _read(
+def _read(*args: Any) -> Mesh:
+    """`_read_document`, with any structural surprise in hostile JSON (a number where a list
+    belongs, a string where an index does) as MC001 naming it, never a traceback."""
+    try:
+        return _read_document(*args)
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError) as error:
+        raise MeshReadError("MC001", f"malformed glTF: {type(error).__name__}: {error}") from None
+
+
+def _read_document(
     document: dict[str, Any],
     binary: bytes | None,
     path: str | None,

@@ -73,6 +73,13 @@ class _Part:
 
 def read_3mf(data: bytes, max_faces: int | None = None) -> Mesh:
     """Read a 3MF archive into a Mesh: every build item, placed and merged."""
+    try:
+        return _read_archive(data, max_faces)
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError) as error:
+        raise MeshReadError("MC001", f"malformed 3MF: {type(error).__name__}: {error}") from None
+
+
+def _read_archive(data: bytes, max_faces: int | None) -> Mesh:
     archive = _Archive(data)
     start = archive.model_path()
     root_part = archive.part(start)

@@ -347,3 +347,39 @@ def test_fast_and_general_list_parsing_agree(tmp_path: Path) -> None:
     )
     other = check(tmp_path, "odd.3mf", threemf_bytes(odd_model))
     assert plain.stats == other.stats and plain.stats["volume"] == pytest.approx(1000.0)
+
+
+def test_mangled_gltf_json_is_always_a_coded_refusal(tmp_path: Path) -> None:
+    """Every field of a working glTF replaced by values of the wrong type, one at a time:
+    each answer is ok or a coded error, never MC090 (a crash)."""
+    base = json.loads((FIXTURES / "flipped_normals.gltf").read_text())
+    wrong = [None, 5, -1, 2**70, "x", [], {}, [1, 2], 1.5, True]
+
+    def paths(node, trail=()):
+        if isinstance(node, dict):
+            for key, value in node.items():
+                yield (*trail, key)
+                yield from paths(value, (*trail, key))
+        elif isinstance(node, list):
+            for index, value in enumerate(node):
+                yield (*trail, index)
+                yield from paths(value, (*trail, index))
+
+    seen = 0
+    for trail in paths(base):
+        if trail and trail[-1] == "uri":
+            continue  # a data URI's payload is covered by its own cases
+        for value in wrong:
+            document = json.loads(json.dumps(base))
+            target = document
+            for step in trail[:-1]:
+                target = target[step]
+            target[trail[-1]] = value
+            report = check(tmp_path, "m.gltf", json.dumps(document).encode())
+            seen += 1
+            assert report.status == "ok" or report.error["code"] != "MC090", (
+                trail,
+                value,
+                report.error,
+            )
+    assert seen > 300
