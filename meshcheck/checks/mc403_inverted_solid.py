@@ -65,7 +65,11 @@ def shell_plan(ctx: Context) -> Any:
         if (solid & (volume < 0)).any() or solid.sum() >= 2:
             from meshcheck.core.nesting import plan
 
-            found = plan(ctx.positions(), topo.faces, topo.face_component, volume, solid)
+            crossing = None
+            if ctx.crossings is not None:  # the exact answer: which shells cross which
+                c = ctx.measured_component()[ctx.crossings.pairs]
+                crossing = c[(c >= 0).all(axis=1)]
+            found = plan(ctx.positions(), topo.faces, topo.face_component, volume, solid, crossing)
     ctx.cache["shell_plan"] = found
     return found
 

@@ -46,9 +46,14 @@ def plan(
     face_component: np.ndarray,
     volume: np.ndarray,
     solid: np.ndarray,
+    crossing: np.ndarray | None = None,
 ) -> Plan:
     """The orientation plan for the `solid` components (closed, orientable, consistently
-    wound); other components are never flagged."""
+    wound); other components are never flagged.
+
+    `crossing` (K, 2) lists the component pairs whose faces cross, from the exact
+    self-intersection test (a == b: a shell crossing itself); without it, crossings between
+    shells are looked for by edge–triangle tests under a total budget."""
     count = volume.size
     flip = np.zeros(count, dtype=bool)
     frozen = np.zeros(count, dtype=bool)
@@ -66,7 +71,7 @@ def plan(
     high = np.full((count, 3), -np.inf)
     np.minimum.at(low, face_component, corners.min(axis=1))
     np.maximum.at(high, face_component, corners.max(axis=1))
-    encloses, tangled = _relations(corners, face_component, ids, low, high)
+    encloses, tangled = _relations(corners, face_component, ids, low, high, crossing)
     # encloses[a, b]: shell ids[a] lies inside shell ids[b]
     s = sign[ids]
     around_ids = encloses.astype(np.int64) @ s
@@ -101,6 +106,7 @@ def _relations(
     ids: np.ndarray,
     low: np.ndarray,
     high: np.ndarray,
+    crossing: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(encloses, tangled) over the solid shells `ids`: encloses[a, b] when shell a lies inside
     shell b; tangled[a] when shell a may cross another shell (an edge of one passes through a
@@ -114,8 +120,18 @@ def _relations(
     ).all(axis=2)
     np.fill_diagonal(overlap, False)
     shells = {int(k): corners[face_component == ids[k]] for k in np.flatnonzero(overlap.any(1))}
+    crossed: set[tuple[int, int]] = set()
+    if crossing is not None and len(crossing):
+        pairs = np.sort(np.asarray(crossing, dtype=np.int64).reshape(-1, 2), axis=1)
+        crossed = {(int(x), int(y)) for x, y in np.unique(pairs, axis=0)}  # shells, not faces
+        tangled |= np.isin(ids, pairs[pairs[:, 0] == pairs[:, 1], 0])  # crossing itself
+    budget = [_MAX_TOTAL_TESTS]
     for a, b in zip(*np.nonzero(np.triu(overlap)), strict=True):
-        if _cross(shells[a], shells[b]) or _cross(shells[b], shells[a]):
+        if crossing is not None:
+            cross = (min(int(ids[a]), int(ids[b])), max(int(ids[a]), int(ids[b]))) in crossed
+        else:
+            cross = _cross(shells[a], shells[b], budget) or _cross(shells[b], shells[a], budget)
+        if cross:
             tangled[a] = tangled[b] = True
             continue
         # two closed surfaces that do not cross are nested or apart: one point decides
@@ -127,15 +143,18 @@ def _relations(
 
 
 _MAX_TESTS = 20_000_000  # segment-triangle tests for one pair of shells before assuming a cross
+_MAX_TOTAL_TESTS = 100_000_000  # and for all pairs of one file (many gear teeth, many pairs)
 
 
-def _cross(edges_of: np.ndarray, faces_of: np.ndarray) -> bool:
+def _cross(edges_of: np.ndarray, faces_of: np.ndarray, budget: list[int]) -> bool:
     """Whether an edge of the first shell's triangles passes through a triangle of the second
-    (True too when the pair is too large to test: then it may)."""
+    (True too when the pair is too large to test, or the file's budget is spent: then it may)."""
     p = edges_of.reshape(-1, 3)
     q = np.roll(edges_of, -1, axis=1).reshape(-1, 3)
-    if p.shape[0] * faces_of.shape[0] > _MAX_TESTS:
+    tests = p.shape[0] * faces_of.shape[0]
+    if tests > _MAX_TESTS or tests > budget[0]:
         return True
+    budget[0] -= tests
     step = max(1, _MAX_TESTS // 20 // max(1, faces_of.shape[0]))
     for start in range(0, p.shape[0], step):  # chunks bound the (segments, triangles) arrays
         if _segments_hit(p[start : start + step], q[start : start + step], faces_of):

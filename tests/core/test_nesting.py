@@ -165,3 +165,31 @@ def test_the_default_fix_never_changes_the_solid(tmp_path, boxes) -> None:
     outward = next(s for s in report["steps"] if s["name"] == "outward")
     if "MC403" in after:  # only shells that may cross others are left inside out
         assert "may cross another shell" in outward["message"] + after["MC403"].message
+
+
+def test_exact_crossings_replace_the_edge_tests_and_the_fallback_is_bounded() -> None:
+    """With the exact self-intersection answer the plan takes crossing shells from it (a shell
+    pair crossing -> both frozen, never flipped); without it the edge tests stop at a total
+    budget and then assume a crossing (frozen, the safe answer)."""
+    import numpy as np
+
+    from meshcheck.core import nesting
+
+    cube = np.array([(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    tris = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    inner = tris[:, ::-1] + 8  # a smaller cube wound inward, inside: a cavity
+    points = np.concatenate([cube * 3, cube + 1])
+    # both wound inward: winding numbers -1 and -2, all filled; flipping both keeps that fill
+    outer_inward = tris[:, ::-1]
+    faces = np.concatenate([outer_inward, inner])
+    component = np.repeat([0, 1], 12)
+    volume = np.array([-27.0, -1.0])
+    solid = np.array([True, True])
+    clean = nesting.plan(points, faces, component, volume, solid, crossing=np.zeros((0, 2)))
+    assert clean.flip.tolist() == [True, True] and not clean.frozen.any()
+    crossed = nesting.plan(points, faces, component, volume, solid, crossing=np.array([[1, 0]]))
+    assert crossed.flip.tolist() == [False, False] and crossed.frozen.tolist() == [True, True]
+    budget = [0]
+    assert nesting._cross(points[faces[:12]], points[faces[12:]], budget) is True
+    assert nesting._cross(points[faces[:12]], points[faces[12:]], [10**9]) is False
