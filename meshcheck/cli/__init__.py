@@ -22,8 +22,8 @@ __all__ = ["main", "run"]
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, "-V", "--version", prog_name="meshcheck")
 def main() -> None:
-    """Validate triangle meshes (STL, OBJ, PLY, OFF): holes, non-manifold edges, orientation,
-    genus — with stable check codes, JSON reports and exact exit codes for CI."""
+    """Validate meshes (STL, OBJ, PLY, OFF, 3MF, glTF): holes, non-manifold edges, orientation,
+    genus, self-intersections — with stable check codes, JSON reports and exact exit codes."""
 
 
 for _command in (check, fix, rules, explain):
