@@ -383,3 +383,42 @@ def test_mangled_gltf_json_is_always_a_coded_refusal(tmp_path: Path) -> None:
                 report.error,
             )
     assert seen > 300
+
+
+def test_slicer_project_with_parts_in_other_model_files(tmp_path: Path) -> None:
+    """A Bambu/Orca-style project: the root model's object is components that point into
+    /3D/Objects/object_1.model (Production extension `p:path`), beside slicer settings and a
+    thumbnail; the build item moves it. Read: one 10 mm cube at x = 100, the rest ignored."""
+    production = "http://schemas.microsoft.com/3dmanufacturing/production/2015/06"
+    root = (
+        f'<?xml version="1.0"?>\n<model unit="millimeter" xmlns="{NS}" xmlns:p="{production}" '
+        'requiredextensions="p"><metadata name="Application">BambuStudio</metadata>'
+        '<resources><object id="2" p:UUID="u2" type="model"><components>'
+        '<component p:path="/3D/Objects/object_1.model" objectid="1" p:UUID="u1" '
+        'transform="1 0 0 0 1 0 0 0 1 0 0 0"/></components></object></resources>'
+        '<build p:UUID="b"><item objectid="2" p:UUID="i" transform="1 0 0 0 1 0 0 0 1 100 0 0" '
+        'printable="1"/></build></model>'
+    )
+    part = model(cube_object(), "")
+    rels = (
+        '<?xml version="1.0"?><Relationships xmlns="http://schemas.openxmlformats.org/package/'
+        '2006/relationships"><Relationship Target="/3D/3dmodel.model" Id="r0" '
+        'Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/></Relationships>'
+    )
+    data = zip_of(
+        {
+            "[Content_Types].xml": b"<Types/>",
+            "_rels/.rels": rels.encode(),
+            "3D/3dmodel.model": root.encode(),
+            "3D/Objects/object_1.model": part.encode(),
+            "Metadata/project_settings.config": b'{"layer_height": "0.2"}',
+            "Metadata/plate_1.png": b"\x89PNG\r\n\x1a\n",
+        }
+    )
+    report = check(tmp_path, "project.3mf", data)
+    assert report.status == "ok", report.error
+    stats = report.stats
+    assert (stats["vertices"], stats["faces"], stats["closed"]) == (8, 12, True)
+    assert stats["volume"] == pytest.approx(1000.0)
+    assert stats["bbox"] == [[100.0, 0.0, 0.0], [110.0, 10.0, 10.0]]
+    assert report.objects is None  # one placement: the file reads as a single object
