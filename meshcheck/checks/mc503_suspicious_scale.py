@@ -37,9 +37,9 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     extent = float((geom.bbox_max - geom.bbox_min).max())
     unit = ctx.mesh.source.unit
     if unit is not None:  # the file says its unit (3MF, glTF): judge the size in millimetres
-        from meshcheck.io.threemf import UNITS
+        from meshcheck.io.scene import MM_PER_UNIT
 
-        extent *= UNITS.get(unit, 1.0)
+        extent *= MM_PER_UNIT.get(unit, 1.0)
         if 1 <= extent <= 10_000:
             return
         yield Diagnostic(

@@ -105,6 +105,8 @@ def fix(**flags: Any) -> None:
     )
     request = _request(args, target, out_format)
     report = _run(request)
+    from meshcheck.repair.render import to_json, to_text
+
     click.echo(to_json(report) if args.fmt == "json" else to_text(report), nl=False)
     sys.exit(report.exit_code)
 
@@ -211,18 +213,6 @@ def _run(request: Any) -> Any:
         from meshcheck.repair.pipeline import error_report
 
         return error_report(request, "MC090", f"internal error: {type(error).__name__}: {error}")
-
-
-def to_json(report: Any) -> str:
-    from meshcheck.repair.render import to_json as render
-
-    return render(report)
-
-
-def to_text(report: Any) -> str:
-    from meshcheck.repair.render import to_text as render
-
-    return render(report)
 
 
 def _require_engines(verify: bool, pymeshlab_steps: bool, manifold_steps: bool) -> None:

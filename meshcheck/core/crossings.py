@@ -52,9 +52,7 @@ def find(
     unit_of = np.arange(triangles.shape[0], dtype=np.int64) if unit is None else unit
     kept = rep[unit_of] == unit_of  # triangles of representative units only
     group = None if unit is None and kept.all() else unit_of[kept]
-    pairs = self_intersecting_pairs(points, triangles[kept], group)
-    if group is None or not pairs.size:
-        pairs = pairs.astype(np.int64).reshape(-1, 2)
+    pairs = self_intersecting_pairs(points, triangles[kept], group)  # (P, 2) unit ids
     size = np.bincount(rep, minlength=n_units)
     weight = size[pairs[:, 0]] * size[pairs[:, 1]]
     # a class of repeated faces counts only if its face has area (zero-area faces take no part)

@@ -194,21 +194,12 @@ def _accessor(doc: _Document, index: Any, kinds: tuple[str, ...]) -> np.ndarray:
             or (count and start + stride * (count - 1) + item > min(end, len(data)))
         ):
             raise MeshReadError("MC013", f"glTF accessor {index} runs past its buffer view")
-        raw = (
-            np.frombuffer(
-                data,
-                dtype=np.uint8,
-                count=max(0, stride * (count - 1) + item) if count else 0,
-                offset=start,
-            )
-            if count
-            else np.zeros(0, np.uint8)
-        )
+        values = np.zeros((0, width), dtype=dtype)
         if count:
+            span = stride * (count - 1) + item
+            raw = np.frombuffer(data, dtype=np.uint8, count=span, offset=start)
             rows = np.lib.stride_tricks.as_strided(raw, shape=(count, item), strides=(stride, 1))
             values = np.ascontiguousarray(rows).view(dtype).reshape(count, width)
-        else:
-            values = np.zeros((0, width), dtype=dtype)
     else:
         values = np.zeros((count, width), dtype=dtype)
     sparse = spec.get("sparse")

@@ -18,6 +18,16 @@ import numpy as np
 from meshcheck.core.mesh import Mesh, Part, SourceFacts
 from meshcheck.model import MeshReadError
 
+#: millimetres per unit of the unit names files declare (3MF's list; glTF is in metres)
+MM_PER_UNIT = {
+    "micron": 0.001,
+    "millimeter": 1.0,
+    "centimeter": 10.0,
+    "inch": 25.4,
+    "foot": 304.8,
+    "meter": 1000.0,
+}
+
 
 @dataclass(frozen=True)
 class Placement:

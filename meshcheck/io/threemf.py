@@ -31,14 +31,13 @@ import numpy as np
 
 from meshcheck.core.attributed import MeshState, with_changes
 from meshcheck.core.mesh import Mesh, SourceFacts
+from meshcheck.io.scene import MM_PER_UNIT as UNITS
 from meshcheck.io.scene import Placement, affine, merge
 from meshcheck.model import MeshReadError
 
 CORE = "http://schemas.microsoft.com/3dmanufacturing/core/2015/02"
 PRODUCTION = "http://schemas.microsoft.com/3dmanufacturing/production/2015/06"
 MODEL_REL = "http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"
-UNITS = {"micron": 0.001, "millimeter": 1.0, "centimeter": 10.0, "inch": 25.4, "foot": 304.8}
-UNITS["meter"] = 1000.0
 #: limits against hostile archives
 MAX_MEMBERS = 10_000
 MAX_RATIO = 400  # uncompressed bytes read per byte of the file

@@ -22,7 +22,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from typing import Any
 
-from meshcheck.report.shared import object_findings, object_label, sample_suffix
+from meshcheck.report.shared import findings_of, object_label, sample_suffix
 from meshcheck.report.text import printable
 
 CLASSNAME = "meshcheck"
@@ -32,12 +32,6 @@ def xml_text(text: str) -> str:
     """One line of text that XML 1.0 can carry: `printable`, plus the noncharacters it forbids."""
     safe = printable(text)
     return safe.replace("\ufffe", "\\ufffe").replace("\uffff", "\\uffff")
-
-
-def _alone(report: Any, obj: dict[str, Any]) -> Any:
-    from dataclasses import replace
-
-    return replace(report, objects=(obj,))
 
 
 def _finding_line(f: Any) -> str:
@@ -72,7 +66,7 @@ def _testcase(report: Any, threshold: Any) -> tuple[ET.Element, bool, bool]:
             failed = True
     for obj in report.objects or ():
         out.append(f"  › {xml_text(object_label(obj))}: {xml_text(obj['verdict'])}")
-        out += ["      " + _finding_line(f) for _, f in object_findings(_alone(report, obj))]
+        out += ["      " + _finding_line(f) for f in findings_of(obj)]
     ET.SubElement(case, "system-out").text = "\n".join(out) + "\n"
     return case, failed, errored
 

@@ -34,7 +34,7 @@ from typing import Any
 from urllib.parse import quote
 
 from meshcheck._version import __version__
-from meshcheck.report.shared import object_findings, sample_suffix
+from meshcheck.report.shared import findings_of, object_label, sample_suffix
 
 SARIF_SCHEMA = (
     "https://docs.oasis-open.org/sarif/sarif/v2.1.0/errata01/os/schemas/sarif-schema-2.1.0.json"
@@ -88,13 +88,6 @@ def artifact_location(path: str, cwd: str | None = None) -> dict[str, str]:
     return {"uri": PurePath(absolute).as_uri()}
 
 
-def _only(report: Any, obj: dict[str, Any]) -> Any:
-    """`report` as if `obj` were its only object (to take that object's findings)."""
-    from dataclasses import replace
-
-    return replace(report, objects=(obj,))
-
-
 def _result(
     code: str, rule_index: dict[str, int], level: str, text: str, location: dict[str, str]
 ) -> dict[str, Any]:
@@ -137,8 +130,8 @@ def document(
             result["properties"] = {"count": f.count, "sample": list(f.sample)}
             results.append(result)
         for obj in report.objects or ():
-            for label, f in object_findings(_only(report, obj)):
-                text = f"{label}: {f.message}{sample_suffix(f.sample)}"
+            for f in findings_of(obj):
+                text = f"{object_label(obj)}: {f.message}{sample_suffix(f.sample)}"
                 result = _result(f.code, rule_index, LEVELS[f.severity.label], text, location)
                 result["locations"][0]["logicalLocations"] = [
                     {

@@ -33,20 +33,23 @@ def object_label(obj: dict[str, Any]) -> str:
     return f"{obj['name']} ({obj['id']})"
 
 
-def object_findings(report: Any) -> list[tuple[str, Any]]:
-    """(object label, Finding) for every finding of every object of a container file."""
+def findings_of(obj: dict[str, Any]) -> list[Any]:
+    """An object record's findings as Finding records."""
     from meshcheck.model import Finding, Severity
 
-    out = []
-    for obj in report.objects or ():
-        for f in obj["findings"]:
-            finding = Finding(
-                f["code"],
-                f["name"],
-                Severity.parse(f["severity"]),
-                f["message"],
-                int(f["count"]),
-                tuple(f["sample"]),
-            )
-            out.append((object_label(obj), finding))
-    return out
+    return [
+        Finding(
+            f["code"],
+            f["name"],
+            Severity.parse(f["severity"]),
+            f["message"],
+            int(f["count"]),
+            tuple(f["sample"]),
+        )
+        for f in obj["findings"]
+    ]
+
+
+def object_findings(report: Any) -> list[tuple[str, Any]]:
+    """(object label, Finding) for every finding of every object of a container file."""
+    return [(object_label(obj), f) for obj in report.objects or () for f in findings_of(obj)]
