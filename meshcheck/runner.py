@@ -158,6 +158,11 @@ def _object_record(path: str, options: CheckOptions, mesh: Any, part: Any) -> di
 
 def _analyse_mesh(path: str, options: CheckOptions, mesh: Any, clock: Any) -> FileReport:
     """Weld, topology, geometry and the checks of one read Mesh."""
+    return _checked(_context(path, options, mesh, clock), clock)
+
+
+def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
+    """Weld, topology and geometry of one read Mesh: the Context the checks read."""
     import numpy as np
 
     from meshcheck.checks.base import Context
@@ -170,7 +175,7 @@ def _analyse_mesh(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Fi
     faces = welded.remap.reshape(-1, 3) if mesh.corner_soup else welded.remap[mesh.faces]
     clock.lap("weld")
     if mesh.face_source is not None and any(int(n) >= 4 for n in mesh.source.polygon_sizes):
-        return _analyse_polygons(path, options, mesh, welded, faces, clock)
+        return _polygon_context(path, options, mesh, welded, faces, clock)
     degenerate = topology.degenerate_mask(faces)
     analysed = np.flatnonzero(~degenerate)
     tri = faces if analysed.size == faces.shape[0] else faces[analysed]
@@ -224,7 +229,7 @@ def _analyse_mesh(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Fi
         file_vertex=file_vertex,
         crossings=crossing,
     )
-    return _checked(ctx, clock)
+    return ctx
 
 
 def _crossings(
@@ -264,9 +269,9 @@ def _crossing_counts(found: Any) -> tuple[int, int] | None:
     return None if found is None else (found.n_pairs, found.n_faces)
 
 
-def _analyse_polygons(
+def _polygon_context(
     path: str, options: CheckOptions, mesh: Any, welded: Any, faces: Any, clock: Any
-) -> FileReport:
+) -> Any:
     """A file with polygons of 4+ sides: topology on the polygons' sides (see
     `meshcheck.core.polygons`), geometry on a triangulation inside each polygon."""
     import numpy as np
@@ -343,7 +348,22 @@ def _analyse_polygons(
         crossings=crossing,
         cache={"sides": sides},
     )
-    return _checked(ctx, clock)
+    return ctx
+
+
+def inspect(path: str, options: CheckOptions) -> tuple[FileReport, Any]:
+    """The file's report and the analysis behind it (the `Context` its checks read), for the
+    views that draw the defects on the model (HTML, PNG). Raises MeshReadError like `load`."""
+    from meshcheck.io import load
+
+    mesh = load(path, options.max_file_size, options.max_faces)
+    ctx = _context(path, options, mesh, _Clock(False))
+    report = _checked(ctx, _Clock(False))
+    if len(mesh.parts) > 1:
+        report = replace(
+            report, objects=tuple(_object_record(path, options, mesh, p) for p in mesh.parts)
+        )
+    return report, ctx
 
 
 def _checked(ctx: Any, clock: Any) -> FileReport:
