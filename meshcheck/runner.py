@@ -122,18 +122,30 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
         )
     clock.lap("read")
     report = _analyse_mesh(path, options, mesh, clock)
-    if len(mesh.parts) > 1:
-        report = replace(
-            report, objects=tuple(_object_record(path, options, mesh, p) for p in mesh.parts)
-        )
-    return report
+    return _with_objects(report, path, options, mesh)
 
 
-def _object_record(path: str, options: CheckOptions, mesh: Any, part: Any) -> dict[str, Any]:
-    """One placed object of a container analysed on its own (its own vertex and face
-    numbers in the sample): name, where in the file, transform, verdict, stats, findings."""
+def _with_objects(report: FileReport, path: str, options: CheckOptions, mesh: Any) -> FileReport:
+    """A container's report with one record per object: placements of the same mesh (its
+    instances) are analysed once, at the first placement, and listed under `instances`."""
+    if len(mesh.parts) <= 1:
+        return report
+    groups: dict[str, list[Any]] = {}
+    for part in mesh.parts:
+        groups.setdefault(part.mesh_key or part.ident, []).append(part)
+    records = tuple(_object_record(path, options, mesh, parts) for parts in groups.values())
+    return replace(report, objects=records)
+
+
+def _object_record(
+    path: str, options: CheckOptions, mesh: Any, instances: list[Any]
+) -> dict[str, Any]:
+    """One object of a container analysed on its own at its first placement (its own vertex
+    and face numbers in the sample): name, where in the file, transform, verdict, stats,
+    findings, and every placement of it (`instances`: id and transform)."""
     from meshcheck.core.mesh import Mesh
 
+    part = instances[0]
     vertices = slice(part.first_vertex, part.first_vertex + part.n_vertices)
     faces = mesh.faces[part.first_face : part.first_face + part.n_faces] - part.first_vertex
     normals = mesh.vertex_normals[vertices] if mesh.vertex_normals is not None else None
@@ -149,11 +161,16 @@ def _object_record(path: str, options: CheckOptions, mesh: Any, part: Any) -> di
     return {
         "name": part.name,
         "id": part.ident,
-        "transform": [list(part.transform[k : k + 4]) for k in range(0, 16, 4)],
+        "transform": _matrix(part.transform),
         "verdict": report.verdict,
         "stats": report.stats,
         "findings": [f.to_dict() for f in report.findings],
+        "instances": [{"id": p.ident, "transform": _matrix(p.transform)} for p in instances],
     }
+
+
+def _matrix(transform: tuple[float, ...]) -> list[list[float]]:
+    return [list(transform[k : k + 4]) for k in range(0, 16, 4)]
 
 
 def _analyse_mesh(path: str, options: CheckOptions, mesh: Any, clock: Any) -> FileReport:
@@ -358,11 +375,7 @@ def inspect(path: str, options: CheckOptions) -> tuple[FileReport, Any]:
 
     mesh = load(path, options.max_file_size, options.max_faces)
     ctx = _context(path, options, mesh, _Clock(False))
-    report = _checked(ctx, _Clock(False))
-    if len(mesh.parts) > 1:
-        report = replace(
-            report, objects=tuple(_object_record(path, options, mesh, p) for p in mesh.parts)
-        )
+    report = _with_objects(_checked(ctx, _Clock(False)), path, options, mesh)
     return report, ctx
 
 

@@ -805,7 +805,13 @@ def _check_record(record: Any) -> None:
 def _check_objects(objects: Any) -> None:
     for i, obj in enumerate(_list(objects, "objects")):
         where = f"objects[{i}]"
-        _fields(obj, ("name", "id", "transform", "verdict", "stats", "findings"), where)
+        _fields(
+            obj, ("name", "id", "transform", "verdict", "stats", "findings", "instances"), where
+        )
+        for k, instance in enumerate(_list(obj["instances"], f"{where}.instances")):
+            _fields(instance, ("id", "transform"), f"{where}.instances[{k}]")
+            _text(instance["id"], f"{where}.instances[{k}].id")
+            _plain_json(instance["transform"], f"{where}.instances[{k}].transform")
         _text(obj["name"], f"{where}.name")
         _text(obj["id"], f"{where}.id")
         _text(obj["verdict"], f"{where}.verdict")

@@ -42,6 +42,7 @@ class Part:
     n_vertices: int
     first_face: int
     n_faces: int
+    mesh_key: str = ""  # equal for placements of one mesh (instances); "" : its own
 
 
 @dataclass(frozen=True)

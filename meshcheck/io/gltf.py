@@ -349,7 +349,10 @@ def _read_document(
             name = str(doc.item("meshes", mesh_index).get("name") or f"mesh {mesh_index}")
             for k, vertices, triangles, normals in meshes[mesh_index]:
                 ident = f"node {index} › mesh {mesh_index} › primitive {k}"
-                placements.append(Placement(name, ident, vertices, triangles, matrix, normals))
+                key = f"mesh {mesh_index} › primitive {k}"
+                placements.append(
+                    Placement(name, ident, vertices, triangles, matrix, normals, mesh_key=key)
+                )
         for child in node.get("children", []):
             stack.append((child, matrix, depth + 1))
     notes.append(f"{len(placements)} primitive placement(s) from {len(meshes)} mesh(es)")

@@ -39,6 +39,9 @@ class Placement:
     triangles: np.ndarray  # (F, 3) int64 into `vertices`
     transform: np.ndarray  # (4, 4) float64, column vectors: p' = T @ [p, 1]
     normals: np.ndarray | None = None  # (V, 3) stored vertex normals (glTF NORMAL)
+    #: which geometry this places: placements with the same key are instances of one mesh
+    #: (a glTF mesh used by several nodes, a 3MF object in several build items); None: its own
+    mesh_key: str | None = None
 
 
 def merge(
@@ -82,6 +85,7 @@ def merge(
                 int(moved.shape[0]),
                 face_offset,
                 int(tris.shape[0]),
+                placement.mesh_key or placement.ident,
             )
         )
         offset += moved.shape[0]

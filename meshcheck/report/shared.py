@@ -29,8 +29,11 @@ def summary_sentence(summary: dict[str, Any], fail_on: str) -> str:
 
 
 def object_label(obj: dict[str, Any]) -> str:
-    """How a report names one object of a container: `Bracket (object 3)`."""
-    return f"{obj['name']} ({obj['id']})"
+    """How a report names one object of a container: `Bracket (object 3)`, and for a mesh
+    placed several times `Cube (node 0 › mesh 0, 3 instances)`."""
+    placed = len(obj.get("instances") or ())
+    more = f", {placed} instances" if placed > 1 else ""
+    return f"{obj['name']} ({obj['id']}{more})"
 
 
 def findings_of(obj: dict[str, Any]) -> list[Any]:

@@ -57,6 +57,24 @@ def test_gltf_instances_are_placed_once_per_node() -> None:
     assert np.allclose(lo, [-0.02, 0, 0], atol=1e-7) and np.allclose(hi, [0.07, 0.07, 0.02])
 
 
+def test_an_instanced_mesh_is_one_object_with_its_placements() -> None:
+    report = meshcheck.check_file(str(FIXTURES / "instanced_cube.glb"))
+    assert report.objects is not None
+    (cube,) = report.objects  # two nodes place mesh 0: analysed once, reported once
+    assert cube["name"] == "Cube"
+    assert [i["id"] for i in cube["instances"]] == [
+        "node 1 › mesh 0 › primitive 0",
+        "node 0 › mesh 0 › primitive 0",
+    ]
+    assert cube["id"] == cube["instances"][0]["id"]
+    assert cube["transform"] == cube["instances"][0]["transform"]
+    assert cube["instances"][1]["transform"][0] == [1.0, 0.0, 0.0, 0.05]
+    assert (cube["stats"]["faces"], cube["stats"]["vertices"]) == (12, 8)
+    from meshcheck.report.shared import object_label
+
+    assert object_label(cube) == ("Cube (node 1 › mesh 0 › primitive 0, 2 instances)")
+
+
 def test_3mf_units_feed_the_scale_check(tmp_path: Path) -> None:
     metres = check(
         tmp_path,
