@@ -1610,6 +1610,17 @@ def container_fixtures() -> Fixtures:
             components=1,
         ),
     )
+    out["assembly.glb"] = (
+        glb_bytes(*assembly_gltf()),
+        clean_closed(
+            "GLB: a node hierarchy (a root moved 0.1 m holding three nodes); mesh Bracket of two "
+            "primitives (a 0.02 m cube, a 0.01 m tetrahedron beside it); mesh Pin (a 0.005 m "
+            "cube) used by two nodes",
+            v=28,
+            f=40,
+            components=4,
+        ),
+    )
     out["instanced_cube.glb"] = (
         glb_bytes(document, binary),
         clean_closed(
@@ -1620,6 +1631,72 @@ def container_fixtures() -> Fixtures:
         ),
     )
     return out
+
+
+def assembly_gltf() -> tuple[dict, bytes]:
+    """The glTF document and binary of `assembly.glb` (also the input of the Draco fixture)."""
+    cube = np.array([(0.02 * x, 0.02 * y, 0.02 * z) for x, y, z in CUBE_V], dtype="<f4")
+    tet = np.array([(0.04 + 0.01 * x, 0.01 * y, 0.01 * z) for x, y, z in TET_V], dtype="<f4")
+    pin = np.array([(0.005 * x, 0.005 * y, 0.005 * z) for x, y, z in CUBE_V], dtype="<f4")
+    cube_t = np.array(CUBE_T, dtype="<u2").reshape(-1)
+    tet_t = np.array(TET_T, dtype="<u2").reshape(-1)
+    pieces = [cube, cube_t, tet, tet_t, pin]
+    views, binary = [], b""
+    for piece in pieces:
+        views.append({"buffer": 0, "byteOffset": len(binary), "byteLength": piece.nbytes})
+        binary += piece.tobytes()
+        binary += b"\0" * (-len(binary) % 4)
+
+    def accessor(view: int, piece: np.ndarray) -> dict:
+        if piece.ndim == 2:
+            return {
+                "bufferView": view,
+                "componentType": 5126,
+                "count": int(piece.shape[0]),
+                "type": "VEC3",
+                "min": piece.min(axis=0).tolist(),
+                "max": piece.max(axis=0).tolist(),
+            }
+        return {"bufferView": view, "componentType": 5123, "count": piece.size, "type": "SCALAR"}
+
+    document = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [
+            {"name": "Assembly", "translation": [0.1, 0, 0], "children": [1, 2, 3]},
+            {"name": "Bracket", "mesh": 0},
+            {"name": "Pin A", "mesh": 1, "translation": [0, 0.05, 0]},
+            {"name": "Pin B", "mesh": 1, "translation": [0.01, 0.05, 0]},
+        ],
+        "meshes": [
+            {
+                "name": "Bracket",
+                "primitives": [
+                    {"attributes": {"POSITION": 0}, "indices": 1},
+                    {"attributes": {"POSITION": 2}, "indices": 3},
+                ],
+            },
+            {"name": "Pin", "primitives": [{"attributes": {"POSITION": 4}, "indices": 1}]},
+        ],
+        "accessors": [accessor(k, piece) for k, piece in enumerate(pieces)],
+        "bufferViews": views,
+        "buffers": [{"byteLength": len(binary)}],
+    }
+    return document, binary
+
+
+#: fixtures made by other programs from one of ours: committed as they wrote them, described
+#: here (the command that made each is in PROVENANCE.md)
+EXTERNAL: dict[str, Expected] = {
+    "draco_assembly.glb": clean_closed(
+        "assembly.glb compressed with KHR_draco_mesh_compression by gltf-pipeline 4 (Google's "
+        "Draco encoder, 14-bit positions)",
+        v=28,
+        f=40,
+        components=4,
+    ),
+}
 
 
 def build_all() -> Fixtures:
@@ -1656,6 +1733,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         data, exp = fixtures[name]
         (out_dir / name).write_bytes(data)
         expected[name] = exp
+    for name, exp in EXTERNAL.items():
+        if not (out_dir / name).exists():
+            if not (DEFAULT_OUT / name).exists():
+                raise SystemExit(f"{name} is made by another program: see fixtures/PROVENANCE.md")
+            (out_dir / name).write_bytes((DEFAULT_OUT / name).read_bytes())
+        expected[name] = exp
+    expected = dict(sorted(expected.items()))
     text = json.dumps(expected, indent=2, ensure_ascii=True) + "\n"
     (out_dir / "expected.json").write_bytes(text.encode("ascii"))
     print(f"wrote {len(fixtures)} fixtures and expected.json to {out_dir}")

@@ -1,9 +1,11 @@
 """The file is of a type or variant meshcheck does not read.
 
 What it detects:
-    An extension other than .stl, .obj, .ply, .off; a PLY `format` other than ascii and the
-    two binary byte orders; a PLY property type that does not exist; an OFF variant in other
-    than three dimensions (4OFF, nOFF).
+    An extension other than .stl, .obj, .ply, .off, .3mf, .glb, .gltf; a PLY `format` other
+    than ascii and the two binary byte orders; a PLY property type that does not exist; an OFF
+    variant in other than three dimensions (4OFF, nOFF); a glTF version other than 2.0; a glTF
+    compressed with `EXT_meshopt_compression`, or with `KHR_draco_mesh_compression` when the
+    Draco decoder is not installed (`pip install 'meshcheck-cli[draco]'`).
 
 Why it matters:
     A gate that silently skips a file it cannot read passes a file nobody checked.
@@ -12,7 +14,8 @@ Example:
     `fixtures/hostile/ply_unknown_format.ply`.
 
 How to fix:
-    Convert the file to STL, OBJ, PLY or OFF.
+    Convert the file to a format meshcheck reads (STL, OBJ, PLY, OFF, 3MF, glTF 2.0); for a
+    Draco glTF, install the `draco` extra.
 
 Options:
     None.

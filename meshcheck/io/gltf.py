@@ -7,9 +7,9 @@ substitutions; primitives of mode TRIANGLES, TRIANGLE_STRIP and TRIANGLE_FAN bec
 counted in a note. Nodes place meshes by `matrix` or by translation/rotation/scale; a mesh used
 by several nodes is placed once per node. Buffers are the GLB's BIN chunk, `data:` URIs, or
 relative file names resolved in the file's own folder only — never an absolute path, `..`, a
-symlink out of the folder, or a network URL. Compressed meshes (`KHR_draco_mesh_compression`,
-`EXT_meshopt_compression`) are refused with MC007 naming the extension: meshcheck does not
-decode them (a well-kept decoder is the next step).
+symlink out of the folder, or a network URL. Draco-compressed primitives
+(`KHR_draco_mesh_compression`) are decoded by Google's Draco through DracoPy (the `draco` extra;
+without it, MC007 says how to install it); `EXT_meshopt_compression` is refused with MC007.
 """
 
 from __future__ import annotations
@@ -39,7 +39,10 @@ _COMPONENTS = {  # componentType -> (numpy dtype, largest value for `normalized`
     5126: ("<f4", None),
 }
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
-_UNSUPPORTED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
+DRACO = "KHR_draco_mesh_compression"
+_UNSUPPORTED = ("EXT_meshopt_compression",)
+#: a Draco primitive may decode to at most this many bytes per compressed byte (a bomb guard)
+MAX_DRACO_RATIO = 1000
 MAX_NODES_DEPTH = 64
 MAX_BUFFER = 4 << 30
 
@@ -391,6 +394,10 @@ def _mesh(
             continue
         if mode not in (4, 5, 6):
             raise MeshReadError("MC001", f"glTF mesh {index}: unknown primitive mode {mode!r}")
+        if isinstance(extensions, dict) and DRACO in extensions:
+            vertices, triangles, normals = _draco(doc, extensions[DRACO], index, max_faces)
+            out.append((number, vertices, triangles, normals))
+            continue
         position = (primitive.get("attributes") or {}).get("POSITION")
         if position is None:
             raise MeshReadError("MC001", f"glTF mesh {index}: a primitive has no POSITION")
@@ -414,6 +421,49 @@ def _mesh(
                 )
         out.append((number, vertices, _triangles(mode, indices), normals))
     return out
+
+
+def _draco(
+    doc: _Document, spec: Any, index: int, max_faces: int | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """A `KHR_draco_mesh_compression` primitive decoded by DracoPy (the `draco` extra):
+    vertices, triangles and normals in the decoder's order (which is the file's order: the
+    uncompressed accessors a Draco primitive names hold no data)."""
+    try:
+        import DracoPy
+    except ImportError:
+        raise MeshReadError(
+            "MC007",
+            f"glTF mesh {index} is compressed with {DRACO}: install the decoder with "
+            "`pip install 'meshcheck-cli[draco]'`",
+        ) from None
+    if not isinstance(spec, dict):
+        raise MeshReadError("MC001", f"glTF mesh {index}: malformed {DRACO}")
+    view = doc.item("bufferViews", spec.get("bufferView"))
+    data = doc.buffer(view.get("buffer"))
+    start, length = _int(view, "byteOffset"), _int(view, "byteLength")
+    if start < 0 or length < 0 or start + length > len(data):
+        raise MeshReadError("MC013", f"glTF mesh {index}: Draco data past its buffer")
+    try:
+        decoded = DracoPy.decode(bytes(data[start : start + length]))
+    except Exception as error:  # the decoder's own errors have no common base class
+        raise MeshReadError(
+            "MC001", f"glTF mesh {index}: Draco data does not decode ({error})"
+        ) from None
+    points = np.asarray(decoded.points, dtype=np.float64).reshape(-1, 3)
+    faces = np.asarray(decoded.faces, dtype=np.int64).reshape(-1, 3)
+    if points.nbytes + faces.nbytes > MAX_DRACO_RATIO * max(length, 1):
+        raise MeshReadError("MC008", f"glTF mesh {index}: Draco data expands beyond its bound")
+    if max_faces is not None and faces.shape[0] > max_faces:
+        raise MeshReadError("MC008", f"glTF mesh {index}: above --max-faces {max_faces}")
+    if faces.size and (faces.min() < 0 or faces.max() >= points.shape[0]):
+        raise MeshReadError("MC003", f"glTF mesh {index}: a Draco face names no vertex")
+    normals = None
+    if "NORMAL" in (spec.get("attributes") or {}) and decoded.normals is not None:
+        normals = np.asarray(decoded.normals, dtype=np.float64).reshape(-1, 3)
+        if normals.shape != points.shape:
+            normals = None
+    return points, faces, normals
 
 
 def read_attributes(state: MeshState, mesh: Mesh, data: bytes) -> MeshState:

@@ -225,11 +225,9 @@ def test_hostile_3mf_is_refused_with_a_code(tmp_path: Path, case: str) -> None:
 
 def test_hostile_gltf_is_refused_with_a_code(tmp_path: Path) -> None:
     points = np.zeros((3, 3), dtype="<f4")
-    draco = gltf_document(points, {"extensionsUsed": ["KHR_draco_mesh_compression"]})
-    report = check(tmp_path, "d.glb", glb_bytes(draco, points.tobytes()))
-    assert (
-        report.error["code"] == "MC007" and "KHR_draco_mesh_compression" in report.error["message"]
-    )
+    meshopt = gltf_document(points, {"extensionsUsed": ["EXT_meshopt_compression"]})
+    report = check(tmp_path, "d.glb", glb_bytes(meshopt, points.tobytes()))
+    assert report.error["code"] == "MC007" and "EXT_meshopt_compression" in report.error["message"]
     cases = {
         "truncated": (glb_bytes(gltf_document(points), points.tobytes())[:40], "MC013"),
         "version 1": (b"glTF" + struct.pack("<II", 1, 20) + b"\0" * 8, "MC007"),
@@ -258,9 +256,9 @@ def test_fix_reads_containers_and_says_what_it_drops(tmp_path: Path) -> None:
     dropped = report["attributes"]["dropped"]
     assert any("3MF build structure" in d["attribute"] for d in dropped), dropped
     refused = CliRunner().invoke(
-        fix, [str(FIXTURES / "mirrored_parts.3mf"), "-o", str(tmp_path / "x.3mf")]
+        fix, [str(FIXTURES / "mirrored_parts.3mf"), "-o", str(tmp_path / "x.glb")]
     )
-    assert refused.exit_code == 2 and "does not write 3MF yet" in refused.output
+    assert refused.exit_code == 2 and "does not write binary glTF 2.0 (GLB)" in refused.output
 
 
 def broken_second_object_3mf(tmp_path: Path) -> str:
@@ -440,3 +438,52 @@ def test_slicer_project_with_parts_in_other_model_files(tmp_path: Path) -> None:
     assert stats["volume"] == pytest.approx(1000.0)
     assert stats["bbox"] == [[100.0, 0.0, 0.0], [110.0, 10.0, 10.0]]
     assert report.objects is None  # one placement: the file reads as a single object
+
+
+def test_a_draco_glb_written_by_gltf_pipeline_reads_as_its_source() -> None:
+    pytest.importorskip("DracoPy")
+    plain = meshcheck.check_file(str(FIXTURES / "assembly.glb"))
+    draco = meshcheck.check_file(str(FIXTURES / "draco_assembly.glb"))
+    assert draco.status == "ok", draco.error
+    for name in ("vertices", "faces", "edges", "components", "genus", "closed", "boundary_edges"):
+        assert draco.stats[name] == plain.stats[name], name
+    # 14-bit positions over the 0.05 m box: each coordinate within half a step of the source
+    step = 0.05 / (2**14 - 1)
+    assert np.allclose(draco.stats["bbox"], plain.stats["bbox"], atol=step)
+    assert draco.stats["volume"] == pytest.approx(plain.stats["volume"], rel=1e-3)
+    assert [(o["name"], len(o["instances"])) for o in draco.objects] == [
+        (o["name"], len(o["instances"])) for o in plain.objects
+    ]
+    assert [f.code for f in draco.findings] == ["MC404"]
+
+
+def _draco_glb() -> tuple[dict, bytes]:
+    data = (FIXTURES / "draco_assembly.glb").read_bytes()
+    (length,) = struct.unpack_from("<I", data, 12)
+    return json.loads(data[20 : 20 + length]), data[20 + length + 8 :]
+
+
+def test_draco_without_its_decoder_says_how_to_install_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "DracoPy", None)  # import fails as if not installed
+    report = check(tmp_path, "d.glb", (FIXTURES / "draco_assembly.glb").read_bytes())
+    assert report.error["code"] == "MC007"
+    assert "KHR_draco_mesh_compression" in report.error["message"]
+    assert "meshcheck-cli[draco]" in report.error["message"]
+
+
+def test_hostile_draco_data_gets_a_code(tmp_path: Path) -> None:
+    pytest.importorskip("DracoPy")
+    document, binary = _draco_glb()
+    view = document["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]
+    start = document["bufferViews"][view["bufferView"]].get("byteOffset", 0)
+    garbled = bytearray(binary)
+    garbled[start : start + 16] = b"\xff" * 16  # the Draco header
+    report = check(tmp_path, "g.glb", glb_bytes(document, bytes(garbled)))
+    assert report.error["code"] == "MC001" and "Draco" in report.error["message"]
+    document["bufferViews"][view["bufferView"]]["byteLength"] = len(binary) + 100
+    report = check(tmp_path, "l.glb", glb_bytes(document, binary))
+    assert report.error["code"] == "MC013", report.error
