@@ -61,20 +61,20 @@ def merge(
     offset = face_offset = 0
     mirrored = []
     parts = []
+    any_normals = any(p.normals is not None for p in placements)
     for placement in placements:
         matrix = placement.transform
-        with np.errstate(all="ignore"):
-            moved = placement.vertices @ matrix[:3, :3].T + matrix[:3, 3]
+        moved = _moved(placement.vertices, matrix)
         tris = placement.triangles
         if np.linalg.det(matrix[:3, :3]) < 0:
             tris = tris[:, ::-1]
             mirrored.append(placement.name)
         vertices.append(moved)
-        faces.append(tris + offset)
+        faces.append(tris + offset if offset else tris)
         if placement.normals is not None:  # normals move by the inverse transpose
             with np.errstate(all="ignore"):
                 normals.append(placement.normals @ np.linalg.inv(matrix[:3, :3]))
-        else:
+        elif any_normals:
             normals.append(np.full(moved.shape, np.nan))
         parts.append(
             Part(
@@ -96,11 +96,11 @@ def merge(
             f"{len(mirrored)} placement(s) mirrored by their transform ({shown}): their "
             "triangles are read in reverse order, so their winding faces the way the file meant"
         )
-    all_vertices = np.concatenate(vertices) if vertices else np.zeros((0, 3))
-    all_faces = np.concatenate(faces).astype(np.int64) if faces else np.zeros((0, 3), np.int64)
+    all_vertices = _joined(vertices, np.float64)
+    all_faces = _joined(faces, np.int64)
     return Mesh(
-        vertices=np.ascontiguousarray(all_vertices, dtype=np.float64),
-        faces=np.ascontiguousarray(all_faces),
+        vertices=all_vertices,
+        faces=all_faces,
         source=SourceFacts(
             format=facts.format,
             encoding=facts.encoding,
@@ -112,10 +112,26 @@ def merge(
             unit=facts.unit,
         ),
         parts=tuple(parts),
-        vertex_normals=(
-            np.concatenate(normals) if any(p.normals is not None for p in placements) else None
-        ),
+        vertex_normals=_joined(normals, np.float64) if any_normals else None,
     )
+
+
+def _moved(points: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """`points` placed by `matrix` (no arithmetic at all for the identity: the common
+    one-object file keeps its coordinates bit for bit, without a copy)."""
+    if np.array_equal(matrix, np.eye(4)):
+        return points
+    with np.errstate(all="ignore"):
+        return points @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def _joined(arrays: list[np.ndarray], dtype: type) -> np.ndarray:
+    """The arrays stacked as one contiguous (n, 3) array of `dtype` (one copy at most)."""
+    if not arrays:
+        return np.zeros((0, 3), dtype)
+    if len(arrays) == 1:
+        return np.ascontiguousarray(arrays[0], dtype=dtype)
+    return np.ascontiguousarray(np.concatenate(arrays), dtype=dtype)
 
 
 def affine(rows: list[float]) -> np.ndarray:
