@@ -29,6 +29,23 @@ loaded = trimesh.load(sys.argv[1], process=False, force="mesh")
 print(json.dumps({"seconds": time.perf_counter() - t0, "faces": int(len(loaded.faces))}))
 """
 
+#: lib3mf (the 3MF Consortium's reference reader) reading the file and handing over the
+#: vertex and triangle lists, as a checker needs them
+LIB3MF = r"""
+import sys, time, json
+import lib3mf
+t0 = time.perf_counter()
+model = lib3mf.get_wrapper().CreateModel()
+model.QueryReader("3mf").ReadFromFile(sys.argv[1])
+meshes = model.GetMeshObjects()
+faces = 0
+while meshes.MoveNext():
+    mesh = meshes.GetCurrentMeshObject()
+    vertices, triangles = mesh.GetVertices(), mesh.GetTriangleIndices()
+    faces += len(triangles)
+print(json.dumps({"seconds": time.perf_counter() - t0, "faces": faces}))
+"""
+
 
 def build(triangles: int) -> dict[str, Path]:
 
@@ -81,8 +98,8 @@ def meshcheck_run(path: Path) -> dict:
     return {"wall": run.wall, "rss": run.maxrss_mib, "read": record["timings"]["read"]}
 
 
-def trimesh_run(path: Path) -> dict:
-    run = run_measured([sys.executable, "-c", TRIMESH, str(path)], cwd=REPO, timeout=600)
+def trimesh_run(path: Path, script: str = TRIMESH) -> dict:
+    run = run_measured([sys.executable, "-c", script, str(path)], cwd=REPO, timeout=600)
     if run.returncode != 0:
         return {"error": run.stderr[-300:]}
     found = json.loads(run.stdout.strip().splitlines()[-1])
@@ -101,6 +118,8 @@ def main(argv: list[str] | None = None) -> int:
             runs.setdefault(f"meshcheck {kind}", []).append(meshcheck_run(path))
             if kind != "stl":
                 runs.setdefault(f"trimesh {kind}", []).append(trimesh_run(path))
+            if kind == "3mf":
+                runs.setdefault("lib3mf 3mf", []).append(trimesh_run(path, LIB3MF))
     best = {
         k: min((r for r in v if "error" not in r), key=lambda r: r["wall"], default=v[-1])
         for k, v in runs.items()
@@ -120,6 +139,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"| {kind} ratios | read vs trimesh {mine['read'] / theirs['read']:.2f}× | "
                 f"check vs STL check {mine['wall'] / stl:.2f}× | |"
             )
+    mine, ref = best.get("meshcheck 3mf", {}), best.get("lib3mf 3mf", {})
+    if "read" in mine and "read" in ref:
+        lines.append(f"| 3mf vs lib3mf | read {mine['read'] / ref['read']:.2f}× | | |")
     print("\n".join(lines))
     (BENCH / ".cache" / "containers-results.json").write_text(json.dumps(best, indent=2))
     return 0
