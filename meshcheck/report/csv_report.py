@@ -1,6 +1,9 @@
 """CSV: one row per file (path, status, verdict, main stats, finding codes) for spreadsheets.
 
-The columns are fixed (`COLUMNS`) and the first row names them; rows are sorted by path.
+The columns are fixed (`COLUMNS`) and the first row names them; rows are sorted by path. A
+container with several objects (3MF, glTF) has, after its file row, one row per object: the
+same path, the object's verdict, stats and codes, and its name in the last column, `object`
+(`Bracket (build item 2 › object 2)`; empty on file rows: filter on it to get one row per file).
 Missing values (the stats of an unreadable file, a genus or volume that is undefined) are empty
 cells; booleans are `true`/`false` as in JSON; `codes` lists the file's finding codes separated
 by spaces, in the report's order (by severity, then code); an unreadable file has its code in
@@ -39,7 +42,7 @@ STAT_COLUMNS = (
     "winding_consistent",
     "volume",
 )
-COLUMNS = ("path", "status", "verdict", "format", *STAT_COLUMNS, "error_code", "codes")
+COLUMNS = ("path", "status", "verdict", "format", *STAT_COLUMNS, "error_code", "codes", "object")
 
 
 def cell(value: Any) -> str:
@@ -68,8 +71,30 @@ def row(report: Any) -> dict[str, str]:
         **{name: stats.get(name) for name in STAT_COLUMNS},
         "error_code": report.error["code"] if report.error else None,
         "codes": " ".join(f.code for f in report.findings),
+        "object": None,
     }
     return {name: cell(values[name]) for name in COLUMNS}
+
+
+def object_rows(report: Any) -> list[dict[str, str]]:
+    """One row per object of a container file (none for other files)."""
+    from meshcheck.report.shared import object_label
+
+    rows = []
+    for obj in report.objects or ():
+        stats = obj["stats"] or {}
+        values: dict[str, Any] = {
+            "path": report.path,
+            "status": report.status,
+            "verdict": obj["verdict"],
+            "format": report.format,
+            **{name: stats.get(name) for name in STAT_COLUMNS},
+            "error_code": None,
+            "codes": " ".join(f["code"] for f in obj["findings"]),
+            "object": object_label(obj),
+        }
+        rows.append({name: cell(values[name]) for name in COLUMNS})
+    return rows
 
 
 def render(reports: Sequence[Any], options: Any, summary: dict[str, Any], **_: Any) -> str:
@@ -78,4 +103,5 @@ def render(reports: Sequence[Any], options: Any, summary: dict[str, Any], **_: A
     writer.writeheader()
     for report in sorted(reports, key=lambda r: r.path):
         writer.writerow(row(report))
+        writer.writerows(object_rows(report))
     return out.getvalue()

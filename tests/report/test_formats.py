@@ -159,6 +159,26 @@ def test_csv_reads_back_as_the_records(batch) -> None:
                 assert row[column] == ("" if value is None else str(value))
 
 
+def test_csv_has_a_row_per_object_of_a_container() -> None:
+    report = meshcheck.check_file(str(FIXTURES / "assembly.glb"))
+    text = csv_report.render([report], None, {})
+    rows = list(csv.DictReader(io.StringIO(text, newline="")))
+    assert [r["object"] for r in rows] == [
+        "",
+        "Pin (node 3 › mesh 1 › primitive 0, 2 instances)",
+        "Bracket (node 1 › mesh 0 › primitive 0)",
+        "Bracket (node 1 › mesh 0 › primitive 1)",
+    ]
+    assert {r["path"] for r in rows} == {report.path}
+    assert [(r["faces"], r["components"]) for r in rows] == [
+        ("40", "4"),
+        ("12", "1"),
+        ("12", "1"),
+        ("4", "1"),
+    ]
+    assert [r["codes"] for r in rows] == ["MC404", "", "", ""]
+
+
 def test_csv_values_for_known_fixtures(batch) -> None:
     rows = {r["path"]: r for r in csv.DictReader(io.StringIO(render("csv", batch), newline=""))}
     box = rows[str(FIXTURES / "open_box.obj")]
