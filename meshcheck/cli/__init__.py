@@ -14,6 +14,7 @@ from meshcheck._version import __version__
 from meshcheck.cli.catalogue import explain, rules
 from meshcheck.cli.check import check
 from meshcheck.cli.fix import fix
+from meshcheck.cli.render import render
 from meshcheck.model import ExitCode
 
 __all__ = ["main", "run"]
@@ -26,7 +27,7 @@ def main() -> None:
     genus, self-intersections — with stable check codes, JSON reports and exact exit codes."""
 
 
-for _command in (check, fix, rules, explain):
+for _command in (check, fix, render, rules, explain):
     main.add_command(_command)
 
 
