@@ -28,7 +28,8 @@ def _format_of(path: str, what: str) -> str:
     if what == "OUT" and not found.writable:
         known = ", ".join(WRITABLE)
         raise click.UsageError(
-            f"OUT {path!r}: meshcheck fix does not write {found.name.upper()} yet (use {known})"
+            f"OUT {path!r}: meshcheck fix does not write {found.title} "
+            f"({found.name.upper()}); it writes {known}"
         )
     return found.name
 

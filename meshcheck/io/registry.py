@@ -74,7 +74,6 @@ FORMATS: tuple[Format, ...] = (
         False,
         rb"PK\x03\x04",
         module_name="threemf",
-        writable=False,
     ),
     Format(
         "glb",

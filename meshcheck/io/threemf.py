@@ -59,15 +59,30 @@ _VERTEX = re.compile(rb"<(?:[\w.-]+:)?vertex\b")
 _TRIANGLE = re.compile(rb"<(?:[\w.-]+:)?triangle\b")
 
 
+@dataclass(frozen=True)
+class Span:
+    """Where one <vertices>/<triangles> list sits in its part's bytes: the whole element
+    `text[start:end]`, its contents `text[body_start:body_end]` (empty for `<tag/>`)."""
+
+    start: int
+    end: int
+    body_start: int
+    body_end: int
+    tag: bytes  # as written, with its prefix: b"vertices", b"m:triangles"
+    empty: bool  # written as an empty element `<tag .../>`
+
+
 @dataclass
 class _Part:
-    """One parsed model part: its objects by id, its unit, its big lists."""
+    """One parsed model part: its objects by id, its unit, its big lists (and where they are)."""
 
     path: str
     root: Any
     blocks: list[bytes]
     unit: str
     objects: dict[str, Any] = field(default_factory=dict)
+    text: bytes = b""
+    spans: list[Span] = field(default_factory=list)
 
 
 def read_3mf(data: bytes, max_faces: int | None = None) -> Mesh:
@@ -79,30 +94,107 @@ def read_3mf(data: bytes, max_faces: int | None = None) -> Mesh:
 
 
 def _read_archive(data: bytes, max_faces: int | None) -> Mesh:
+    _, root_part, found = _walk(data, max_faces)
+    notes: list[str] = []
+    if found.left_out:
+        kinds = ", ".join(f"{n} {kind}" for kind, n in sorted(found.left_out.items()))
+        notes.append(f"objects left out of the analysis (not solids to print): {kinds}")
+    unit = root_part.unit
+    if unit != "millimeter":
+        notes.append(f"model unit: {unit} (1 unit = {UNITS[unit]:g} mm)")
+    notes.append(f"{len(found.placements)} object placement(s) in the build")
+    facts = SourceFacts(format="3mf", encoding="zip", float_precision="float64", unit=unit)
+    return merge(found.placements, facts, max_faces, notes)
+
+
+def _walk(data: bytes, max_faces: int | None) -> tuple[_Archive, _Part, _Found]:
+    """The archive, its root model part, and every placement its build makes."""
     archive = _Archive(data)
     start = archive.model_path()
     root_part = archive.part(start)
     build = root_part.root.find(f"{{{CORE}}}build")
     if build is None:
         raise MeshReadError("MC001", f"3MF model part {start} has no <build>")
-    notes: list[str] = []
-    placements: list[Placement] = []
-    left_out: dict[str, int] = {}
-    found = _Found(placements, left_out, max_faces)
+    found = _Found([], {}, max_faces)
     for number, item in enumerate(build.findall(f"{{{CORE}}}item")):
         part = archive.part(_part_path(item, start)) if _has_path(item) else root_part
         transform = _transform(item.get("transform"), f"build item {number + 1}")
         trail = (("", f"build item {number + 1}"),)
         _place(archive, part, item.get("objectid"), transform, found, 0, trail)
-    if left_out:
-        kinds = ", ".join(f"{n} {kind}" for kind, n in sorted(left_out.items()))
-        notes.append(f"objects left out of the analysis (not solids to print): {kinds}")
-    unit = root_part.unit
-    if unit != "millimeter":
-        notes.append(f"model unit: {unit} (1 unit = {UNITS[unit]:g} mm)")
-    notes.append(f"{len(placements)} object placement(s) in the build")
-    facts = SourceFacts(format="3mf", encoding="zip", float_precision="float64", unit=unit)
-    return merge(placements, facts, max_faces, notes)
+    return archive, root_part, found
+
+
+@dataclass(frozen=True)
+class MeshObject:
+    """One `<object>` holding a `<mesh>` that the build places — once, however many build
+    items or components place it (they share its mesh) — in its own object coordinates."""
+
+    part: str  # the model part it lives in, as named ("/3D/Objects/object_1.model")
+    object_id: str
+    name: str  # its `name`, or "" when it has none
+    placements: int  # how many times the build places it
+    vertices: np.ndarray  # (V, 3) float64, object coordinates, as written
+    triangles: np.ndarray  # (F, 3) int64, as written
+    vertex_span: Span | None  # where its <vertices> list is in the part (None: no list)
+    triangle_span: Span | None
+    other_children: tuple[str, ...]  # other elements inside its <mesh> (local names)
+
+
+@dataclass(frozen=True)
+class Container:
+    """A 3MF archive opened for a repair: its mesh objects and the parts that hold them."""
+
+    root: str  # the root model part's path
+    objects: tuple[MeshObject, ...]
+    parts: dict[str, bytes]  # model part path (as named) -> its bytes
+    archive: Any  # the capped reader of the zip (`member(name)` reads one member)
+
+
+def mesh_objects(data: bytes, max_faces: int | None = None) -> Container:
+    """The mesh objects the build of a 3MF places, each once, with where their lists are."""
+    try:
+        return _mesh_objects(data, max_faces)
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError) as error:
+        raise MeshReadError("MC001", f"malformed 3MF: {type(error).__name__}: {error}") from None
+
+
+def _mesh_objects(data: bytes, max_faces: int | None) -> Container:
+    archive, root_part, found = _walk(data, max_faces)
+    counts: dict[tuple[str, str], int] = {}
+    first: dict[tuple[str, str], tuple[_Part, Any, Any]] = {}
+    for part, object_id, obj in found.uses:
+        key = (part.path.lower(), object_id)
+        counts[key] = counts.get(key, 0) + 1
+        first.setdefault(key, (part, object_id, obj))
+    objects = []
+    for key, (part, object_id, obj) in first.items():
+        mesh = obj.find(f"{{{CORE}}}mesh")
+        name = obj.get("name") or ""
+        vertices, triangles = _mesh_arrays(part, mesh, name or f"object {object_id}", max_faces)
+        vertex_span, triangle_span = (_span(part, mesh, what) for what in ("vertices", "triangles"))
+        lists = {f"{{{CORE}}}vertices", f"{{{CORE}}}triangles"}
+        others = tuple(child.tag.rsplit("}", 1)[-1] for child in mesh if child.tag not in lists)
+        objects.append(
+            MeshObject(
+                part.path,
+                object_id,
+                name,
+                counts[key],
+                vertices,
+                triangles,
+                vertex_span,
+                triangle_span,
+                others,
+            )
+        )
+    parts = {part.path: part.text for part in archive.parts.values()}
+    return Container(root_part.path, tuple(objects), parts, archive)
+
+
+def _span(part: _Part, mesh: Any, what: str) -> Span | None:
+    element = mesh.find(f"{{{CORE}}}{what}")
+    index = element.get("meshcheck-block") if element is not None else None
+    return part.spans[int(index)] if index is not None else None
 
 
 class _Archive:
@@ -153,7 +245,7 @@ class _Archive:
         key = path.lower()
         if key not in self.parts:
             text = self.member(path)
-            hollowed, blocks = _hollow(text, path)
+            hollowed, blocks, spans = _hollow(text, path)
             root = _parse(hollowed, path)
             if root.tag != f"{{{CORE}}}model":
                 raise MeshReadError(
@@ -164,7 +256,7 @@ class _Archive:
                 raise MeshReadError(
                     "MC001", f"3MF unit {unit!r} is not one the specification names"
                 )
-            part = _Part(path, root, blocks, unit)
+            part = _Part(path, root, blocks, unit, text=text, spans=spans)
             resources = root.find(f"{{{CORE}}}resources")
             for obj in resources.findall(f"{{{CORE}}}object") if resources is not None else []:
                 part.objects[obj.get("id", "")] = obj
@@ -172,12 +264,14 @@ class _Archive:
         return self.parts[key]
 
 
-def _hollow(text: bytes, path: str) -> tuple[bytes, list[bytes]]:
+def _hollow(text: bytes, path: str) -> tuple[bytes, list[bytes], list[Span]]:
     """The model XML with every <vertices>/<triangles> list replaced by an empty element that
-    names its block, and the blocks: the structure is then a small DOM, the lists stay bytes.
-    One step per list (per object), never per element."""
+    names its block, the blocks, and where each was: the structure is then a small DOM, the
+    lists stay bytes (and a writer can splice new ones in at the same places). One step per
+    list (per object), never per element."""
     pieces: list[bytes] = []
     blocks: list[bytes] = []
+    spans: list[Span] = []
     at = 0
     for match in _OPEN.finditer(text):
         if match.start() < at:  # inside a block already taken
@@ -185,16 +279,21 @@ def _hollow(text: bytes, path: str) -> tuple[bytes, list[bytes]]:
         tag = match.group("tag")
         if match.group("empty"):
             body, end = b"", match.end()
+            body_start = body_end = match.end()
         else:
             close = re.compile(rb"</" + re.escape(tag) + rb"\s*>").search(text, match.end())
             if close is None:
                 raise MeshReadError("MC013", f"3MF part {path}: <{tag.decode()}> is never closed")
             body, end = text[match.end() : close.start()], close.end()
+            body_start, body_end = match.end(), close.start()
         pieces += [text[at : match.start()], b"<%s meshcheck-block='%d'/>" % (tag, len(blocks))]
         blocks.append(body)
+        spans.append(
+            Span(match.start(), end, body_start, body_end, tag, bool(match.group("empty")))
+        )
         at = end
     pieces.append(text[at:])
-    return b"".join(pieces), blocks
+    return b"".join(pieces), blocks, spans
 
 
 def _fast_numbers(
@@ -265,6 +364,7 @@ class _Found:
     placements: list[Placement]
     left_out: dict[str, int]
     max_faces: int | None
+    uses: list[tuple[_Part, str, Any]] = field(default_factory=list)  # (part, id, <object>)
 
 
 def _place(
@@ -294,6 +394,7 @@ def _place(
         names = " › ".join(dict.fromkeys(n for n, _ in trail if n))
         ident = " › ".join(i for _, i in trail)
         found.placements.append(Placement(names, ident, vertices, triangles, transform))
+        found.uses.append((part, object_id or "", obj))
         return
     components = obj.find(f"{{{CORE}}}components")
     for component in components.findall(f"{{{CORE}}}component") if components is not None else []:
@@ -348,16 +449,52 @@ def _mesh_arrays(
 
 
 def read_attributes(state: MeshState, mesh: Mesh, data: bytes) -> MeshState:
-    """A repair writes the build merged into one mesh: say what of the container is lost."""
+    """A repair into another format writes the build merged into one mesh: say what of the
+    container is lost (a repair into 3MF keeps it: `meshcheck.repair.container`)."""
     dropped = (
         (
             "3MF build structure (object names, components, build transforms, materials, "
             "slicer settings)",
-            "the repaired mesh is written merged, in the build's coordinates",
+            "the repaired mesh is written merged, in the build's coordinates (write .3mf to "
+            "keep the container)",
         ),
     )
     return with_changes(state, extras={"dropped": dropped})
 
 
+_TYPES = (
+    '<?xml version="1.0" encoding="UTF-8"?>\n<Types xmlns="http://schemas.openxmlformats.org/'
+    'package/2006/content-types"><Default Extension="rels" ContentType="application/'
+    'vnd.openxmlformats-package.relationships+xml"/><Default Extension="model" ContentType='
+    '"application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/></Types>\n'
+)
+_RELS = (
+    '<?xml version="1.0" encoding="UTF-8"?>\n<Relationships xmlns="http://schemas.'
+    'openxmlformats.org/package/2006/relationships"><Relationship Target="/3D/3dmodel.model" '
+    f'Id="rel0" Type="{MODEL_REL}"/></Relationships>\n'
+)
+
+
 def write(state: MeshState, sizes: Any, flat: Any, carry: bool) -> tuple[bytes, list[str]]:
-    raise NotImplementedError("meshcheck fix does not write 3MF yet")
+    """A new 3MF package holding the mesh as one object placed once (a 3MF input repaired
+    into 3MF does not come here: its own archive is rewritten, see `threemf_write`)."""
+    from meshcheck.io.threemf_write import triangles_list, vertices_list
+
+    model = (
+        b'<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" '
+        b'xmlns="' + CORE.encode() + b'"><resources><object id="1" type="model"><mesh>'
+        b"<vertices>" + vertices_list(state.vertices, None, b"") + b"</vertices>"
+        b"<triangles>" + triangles_list(state.faces, None, None, b"") + b"</triangles>"
+        b'</mesh></object></resources><build><item objectid="1"/></build></model>\n'
+    )
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in (
+            ("[Content_Types].xml", _TYPES.encode()),
+            ("_rels/.rels", _RELS.encode()),
+            ("3D/3dmodel.model", model),
+        ):
+            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            archive.writestr(info, data)
+    return buffer.getvalue(), ["one 3MF object in millimetres, placed once"]

@@ -21,6 +21,13 @@ from meshcheck.io.registry import BY_NAME
 
 def load_state(mesh: Mesh, data: bytes) -> MeshState:
     """Build the repair state for `mesh`, read from `data`, with the attributes it can carry."""
+    state = plain_state(mesh)
+    found = BY_NAME.get(mesh.source.format)
+    return found.read_attributes(state, mesh, data) if found else state
+
+
+def plain_state(mesh: Mesh) -> MeshState:
+    """The repair state of `mesh` alone: positions, faces, their polygons; no attributes."""
     fmt = mesh.source.format
     faces = np.ascontiguousarray(mesh.faces, dtype=np.int64)
     n_faces = faces.shape[0]
@@ -46,7 +53,7 @@ def load_state(mesh: Mesh, data: bytes) -> MeshState:
         polygon_sizes=counts + 2,
         notes=tuple(notes),
     )
-    state = MeshState(
+    return MeshState(
         vertices=np.ascontiguousarray(mesh.vertices, dtype=np.float64),
         faces=faces,
         corners={},
@@ -54,5 +61,3 @@ def load_state(mesh: Mesh, data: bytes) -> MeshState:
         vertex_data=None,
         extras=extras,
     )
-    found = BY_NAME.get(fmt)
-    return found.read_attributes(state, mesh, data) if found else state

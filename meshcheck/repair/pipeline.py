@@ -89,6 +89,8 @@ class FixReport:
     verdict: str
     exit_code: int
     options: dict[str, Any]
+    #: a container repaired object by object (3MF into 3MF): what happened to each
+    objects: tuple[Any, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         from meshcheck._version import __version__
@@ -106,6 +108,7 @@ class FixReport:
             "exit_code": self.exit_code,
             "options": self.options,
             "steps": [s.to_dict() for s in self.steps],
+            "objects": [o.to_dict() for o in self.objects],
             "proof": self.proof.to_dict() if self.proof else None,
             "verifier": self.verifier,
             "attributes": {
@@ -156,6 +159,11 @@ def run_fix(request: FixRequest) -> FixReport:
 
         size = min(os.path.getsize(request.input), check_options.max_file_size)
         data = read_bytes(request.input, size)  # read(n) allocates n: ask for what is there
+        if request.output_format == "3mf" and before.format == "3mf":
+            from meshcheck.repair.container import repair_3mf
+
+            encoded, blocked, objects = repair_3mf(data, request.options, steps)
+            return prove_and_install(request, encoded, steps, blocked, before, objects=objects)
         state = load_state(reader_for(request.input)(data), data)
         state, blocked = repair(state, request.options, steps)
     except MeshReadError as error:
@@ -315,11 +323,8 @@ def _vertex_sets(faces: Any) -> Any:
 def _write_and_prove(
     request: FixRequest, state: Any, steps: list[StepRecord], blocked: str | None, before: Any
 ) -> FixReport:
-    from meshcheck.repair import engines, writers
-    from meshcheck.repair.proof import diff
-    from meshcheck.runner import check_bytes
+    from meshcheck.repair import writers
 
-    options = request.options
     encoded = writers.encode(state, request.output_format)
     steps.append(
         StepRecord(
@@ -331,6 +336,28 @@ def _write_and_prove(
             {"records": encoded.polygons, "polygons_rejoined": encoded.rejoined},
         )
     )
+    suffix = writers.EXTENSIONS[request.output_format]
+    target = request.output or (os.path.splitext(request.input)[0] + suffix)
+    notes = _material_notes(state, request, target)
+    return prove_and_install(request, encoded, steps, blocked, before, notes)
+
+
+def prove_and_install(
+    request: FixRequest,
+    encoded: Any,
+    steps: list[StepRecord],
+    blocked: str | None,
+    before: Any,
+    kept_notes: tuple[str, ...] = (),
+    objects: tuple[Any, ...] = (),
+) -> FixReport:
+    """Prove the encoded bytes by re-checking them, ask for second opinions, and install them
+    over OUT (atomically, IN.orig first for --in-place) when the proof passes."""
+    from meshcheck.repair import engines, writers
+    from meshcheck.repair.proof import diff
+    from meshcheck.runner import check_bytes
+
+    options = request.options
     suffix = writers.EXTENSIONS[request.output_format]
     target = request.output or (os.path.splitext(request.input)[0] + suffix)
     temp = None
@@ -345,7 +372,13 @@ def _write_and_prove(
         if options.verify and after.status == "ok" and after.stats and after.stats["faces"]:
             payload = {"data": encoded.data, "name": "written" + suffix}
             try:
+                if suffix == ".3mf":  # its loader reads objects where they are, not the build
+                    payload["pymeshlab"] = False
                 verifier = engines.run_job("verifier", engines.VERIFY_JOB, payload, options.limits)
+                if suffix == ".3mf":
+                    verifier["pymeshlab"] = {
+                        "error": "not asked: its 3MF loader does not place the build's objects"
+                    }
             except EngineError as error:
                 # a second opinion that could not be formed is reported, never the repair's fate
                 verifier = {"error": {"code": error.code, "message": error.message}}
@@ -375,13 +408,14 @@ def _write_and_prove(
         steps=tuple(steps),
         proof=proof,
         verifier=verifier,
-        kept=encoded.kept + _material_notes(state, request, target),
+        kept=encoded.kept + kept_notes,
         dropped=encoded.dropped,
         error=None,
         blocked=blocked,
         verdict=verdict,
         exit_code=0 if ok else 1,
         options=options.to_dict(),
+        objects=objects,
     )
 
 

@@ -1,7 +1,8 @@
 """Text and JSON renderings of a FixReport (rendering only: every number is already computed).
 
 The text form reads top to bottom as the story of the repair: the verdict, each step with its
-engine and what it changed, the proof per check code with counts before → after, the
+engine and what it changed, for a container repaired object by object (3MF into 3MF) one line
+per object saying what changed in it, the proof per check code with counts before → after, the
 independent opinions of manifold3d and pymeshlab on the written bytes, and the attributes kept
 or dropped. The JSON form (`"schema": "meshcheck/fix/v1"`) holds the same, for CI.
 """
@@ -53,6 +54,11 @@ def to_text(report: FixReport) -> str:
             lines.append(
                 f"    {step.name:<{width}}  {step.engine:<21}  {step.status:<9}  {step.message}"
             )
+    if report.objects:
+        lines.append("  objects (each repaired once, in its own coordinates)")
+        for obj in report.objects:
+            placed = f" (placed {obj.placements}×)" if obj.placements > 1 else ""
+            lines.append(f"    {obj.label}{placed}: {obj.summary}")
     proof = report.proof
     if proof:
         lines.append("  proof (every check, on the input and on the written bytes)")
