@@ -393,3 +393,29 @@ def test_another_format_into_3mf_is_one_object(tmp_path: Path) -> None:
         "_rels/.rels",
         "3D/3dmodel.model",
     ]
+
+
+def test_renumbered_vertices_are_written_losslessly_in_the_list_layout(tmp_path: Path) -> None:
+    """An unused vertex first (every index shifts by one) and awkward coordinates: the new
+    list keeps the slicer's one-per-line layout and every coordinate reads back exactly."""
+    coords = [(0.1 + x * 10.000000000000002, y * 1e-5 + 7, z / 3) for x, y, z in CUBE_V]
+    lines = "\n".join(f'     <vertex x="{x!r}" y="{y!r}" z="{z!r}"/>' for x, y, z in coords)
+    triangles = "\n".join(
+        f'     <triangle v1="{a + 1}" v2="{b + 1}" v3="{c + 1}"/>' for a, b, c in CUBE_T
+    )
+    model = (
+        f'<?xml version="1.0"?>\n<model unit="millimeter" xmlns="{CORE}"><resources>'
+        '<object id="1" type="model"><mesh><vertices>\n     <vertex x="5" y="5" z="5"/>\n'
+        f"{lines}\n    </vertices><triangles>\n{triangles}\n    </triangles></mesh></object>"
+        '</resources><build><item objectid="1"/></build></model>'
+    )
+    source = project(tmp_path, model)
+    out = tmp_path / "fixed.3mf"
+    code, report = run(str(source), "-o", str(out))
+    assert code == 0, report["verdict"]
+    assert report["objects"][0]["summary"] == "removed 1 unreferenced vertex"
+    new = members_of(out.read_bytes())["3D/3dmodel.model"]
+    assert body(new, "1", b"vertices") == f"\n{lines}\n    ".encode()
+    expected = "\n".join(f'     <triangle v1="{a}" v2="{b}" v3="{c}"/>' for a, b, c in CUBE_T)
+    assert body(new, "1", b"triangles") == f"\n{expected}\n    ".encode()
+    assert LISTS.split(new) == LISTS.split(model.encode())
