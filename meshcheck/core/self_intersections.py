@@ -501,8 +501,8 @@ def _broad_filter(
 ) -> IntArray:
     """Positions of the pairs with closed boxes overlapping, different groups, and whose
     bucket holds the low corner of the boxes' intersection (so each is tested exactly once)."""
-    A = np.take(mesh.boxT, fa, axis=1)
-    B = np.take(mesh.boxT, fb, axis=1)
+    A = mesh.boxT[:, fa]  # not np.take(axis=1): that copies a non-contiguous boxT whole
+    B = mesh.boxT[:, fb]
     keep = (A[0] <= B[3]) & (B[0] <= A[3])
     keep &= (A[1] <= B[4]) & (B[1] <= A[4])
     keep &= (A[2] <= B[5]) & (B[2] <= A[5])
@@ -529,7 +529,7 @@ UNDECIDED = 2
 
 def _rows(mesh: _Mesh, f: IntArray) -> FloatArray:
     """Plane terms of faces f as an (n, 10) array with contiguous columns."""
-    return np.take(mesh.planesT, f, axis=1).T
+    return mesh.planesT[:, f].T  # not np.take(axis=1): it would copy a planes.T view whole
 
 
 def _plane_f(mesh: _Mesh, f: NDArray[Any], p: FloatArray) -> NDArray[np.int8]:

@@ -1,12 +1,15 @@
 """The compiled kernels give exactly the numpy path's answers (meshcheck.core.kernels).
 
-Each test computes the same thing twice, with MESHCHECK_KERNELS=numpy and =numba, and
-compares every array bit for bit. Skipped when numba is not installed.
+Each test computes the same thing twice, with MESHCHECK_KERNELS=numpy and with a compiled
+path (=c, the C extension; =numba), and compares every array bit for bit. A compiled path
+that is not installed is skipped — except the C kernels where MESHCHECK_REQUIRE_C=1 (CI with
+a compiler), so a broken build cannot pass as "skipped".
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 
 import numpy as np
 import pytest
@@ -18,13 +21,28 @@ from meshcheck.io.registry import EXTENSIONS
 from tests.conftest import FIXTURES
 from tests.core.test_property import damaged_surface, torus
 
-pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
+PATHS = ("c", "numba")
 
 
-def _both(monkeypatch, compute):
+def _path_available(name: str) -> bool:
+    return kernels.c_available() if name == "c" else kernels.available()
+
+
+@pytest.fixture(params=PATHS)
+def compiled_path(request, monkeypatch) -> str:
+    """Each compiled path in turn (skipped where it is not installed)."""
+    name = request.param
+    if not _path_available(name):
+        if name == "c" and os.environ.get("MESHCHECK_REQUIRE_C") == "1":
+            pytest.fail("MESHCHECK_REQUIRE_C=1 but the C kernels do not import")
+        pytest.skip(f"the {name} kernels are not installed")
+    return name
+
+
+def _both(monkeypatch, compiled_path, compute):
     monkeypatch.setenv("MESHCHECK_KERNELS", "numpy")
     plain = compute()
-    monkeypatch.setenv("MESHCHECK_KERNELS", "numba")
+    monkeypatch.setenv("MESHCHECK_KERNELS", compiled_path)
     compiled = compute()
     return plain, compiled
 
@@ -43,53 +61,57 @@ def _assert_same_topology(a: topology.Topology, b: topology.Topology) -> None:
     max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(damaged_surface())
-def test_topology_is_identical(monkeypatch, surface) -> None:
+def test_topology_is_identical(monkeypatch, compiled_path, surface) -> None:
     """Boundaries, non-manifold edges, pinches, flips and duplicates: every field equal."""
     _, faces = surface
     good = faces[~topology.degenerate_mask(faces)]
     n = int(faces.max()) + 1 if faces.size else 0
-    plain, compiled = _both(monkeypatch, lambda: topology.build(good, n))
+    plain, compiled = _both(monkeypatch, compiled_path, lambda: topology.build(good, n))
     _assert_same_topology(plain, compiled)
     dup_plain, dup_compiled = _both(
-        monkeypatch, lambda: topology.repeated_faces(good, plain.twin_candidates)
+        monkeypatch, compiled_path, lambda: topology.repeated_faces(good, plain.twin_candidates)
     )
     np.testing.assert_array_equal(dup_plain, dup_compiled)
     np.testing.assert_array_equal(dup_plain, topology.repeated_faces(good))
 
 
-def test_fans_and_components_on_a_big_vertex_fan(monkeypatch) -> None:
+def test_fans_and_components_on_a_big_vertex_fan(monkeypatch, compiled_path) -> None:
     """A cone of 200 triangles: one vertex with a bucket above the insertion-sort size."""
     k = 200
     faces = np.array([[0, 1 + i, 1 + (i + 1) % k] for i in range(k)])
     faces = np.concatenate([faces, [[1 + (i + 1) % k, 1 + i, k + 1] for i in range(k)]])
     faces = faces[np.random.default_rng(3).permutation(len(faces))]
-    plain, compiled = _both(monkeypatch, lambda: topology.build(faces, k + 2))
+    plain, compiled = _both(monkeypatch, compiled_path, lambda: topology.build(faces, k + 2))
     _assert_same_topology(plain, compiled)
     assert compiled.n_components == 1 and compiled.vertex_degree[0] == k
     assert int(compiled.vertex_fans.sum()) == k + 2  # closed sphere: one fan per vertex
 
 
-def test_weld_groups_are_identical(monkeypatch) -> None:
+def test_weld_groups_are_identical(monkeypatch, compiled_path) -> None:
     rng = np.random.default_rng(7)
     points = rng.integers(0, 50, size=(5000, 3)).astype(np.float64)
     points[rng.integers(0, 5000, 40)] = np.nan
     points[rng.integers(0, 5000, 40), 1] = -0.0
     points[rng.integers(0, 5000, 40), 2] = np.inf
-    plain, compiled = _both(monkeypatch, lambda: weld.exact_groups(points))
+    plain, compiled = _both(monkeypatch, compiled_path, lambda: weld.exact_groups(points))
     np.testing.assert_array_equal(plain, compiled)
     finite = np.isfinite(points).all(axis=1)
     assert np.unique(compiled[~finite]).size == int((~finite).sum())  # never welded
     rows = np.where(np.isfinite(points), points, 7.0) + 0.0  # bit rows, some forced single
-    plain_rows, compiled_rows = _both(monkeypatch, lambda: weld.row_groups(rows, ~finite))
+    plain_rows, compiled_rows = _both(
+        monkeypatch, compiled_path, lambda: weld.row_groups(rows, ~finite)
+    )
     np.testing.assert_array_equal(plain_rows, compiled_rows)
     np.testing.assert_array_equal(plain_rows, plain)  # same groups as the float weld
 
 
-def test_face_measures_are_identical(monkeypatch) -> None:
+def test_face_measures_are_identical(monkeypatch, compiled_path) -> None:
     verts, faces = torus(40, 30)
     verts = verts * 1e3 + 12345.678
     used = np.ones(len(verts), dtype=bool)
-    plain, compiled = _both(monkeypatch, lambda: geometry.measure(verts, faces, used))
+    plain, compiled = _both(
+        monkeypatch, compiled_path, lambda: geometry.measure(verts, faces, used)
+    )
     for field in dataclasses.fields(geometry.Geometry):
         x, y = getattr(plain, field.name), getattr(compiled, field.name)
         if field.name == "vertex_angle_sum":  # numpy's SIMD atan2 and libm's: 1 ulp apart
@@ -100,22 +122,24 @@ def test_face_measures_are_identical(monkeypatch) -> None:
             assert x == y, field.name
 
 
-def test_every_fixture_report_is_identical(monkeypatch) -> None:
+def test_every_fixture_report_is_identical(monkeypatch, compiled_path) -> None:
 
     fixtures = sorted(p for p in FIXTURES.iterdir() if p.is_file())
     meshes = [p for p in fixtures if p.suffix.lower() in set(EXTENSIONS)]
     assert len(meshes) >= 30
     for path in meshes:
-        plain, compiled = _both(monkeypatch, lambda p=path: check_file(str(p)).to_dict())
+        plain, compiled = _both(
+            monkeypatch, compiled_path, lambda p=path: check_file(str(p)).to_dict()
+        )
         assert plain == compiled, path.name
 
 
-def test_spatial_order_is_identical(monkeypatch) -> None:
+def test_spatial_order_is_identical(monkeypatch, compiled_path) -> None:
     from meshcheck.core.locality import spatial_order
 
     verts, faces = torus(30, 20)
     faces = faces[np.random.default_rng(5).permutation(len(faces))]
-    plain, compiled = _both(monkeypatch, lambda: spatial_order(verts, faces))
+    plain, compiled = _both(monkeypatch, compiled_path, lambda: spatial_order(verts, faces))
     for x, y in zip(plain, compiled, strict=True):
         np.testing.assert_array_equal(x, y)
 
@@ -131,9 +155,71 @@ def test_without_numba_the_numpy_path_runs(monkeypatch) -> None:
     _assert_same_topology(expected, topology.build(faces, len(verts)))
 
 
+def test_without_c_auto_takes_numba_then_numpy(monkeypatch) -> None:
+    """No C build (no compiler at install): auto falls back to numba for big arrays, and to
+    numpy without numba; =c then means numpy too."""
+    verts, faces = torus(20, 10)
+    expected = topology.build(faces, len(verts))
+    monkeypatch.setattr(kernels, "_c_module", None)
+    monkeypatch.setattr(kernels, "_c_tried", True)
+    monkeypatch.setenv("MESHCHECK_KERNELS", "auto")
+    assert kernels.path(kernels.MIN_ELEMENTS_C) == "numpy"  # small: numba is not loaded for it
+    if kernels.available():
+        assert kernels.path(kernels.MIN_ELEMENTS) == "numba"
+    monkeypatch.setattr(kernels, "_module", None)
+    monkeypatch.setattr(kernels, "_tried", True)
+    assert kernels.path(10**9) == "numpy"
+    monkeypatch.setenv("MESHCHECK_KERNELS", "c")
+    assert not kernels.wanted(10**9)
+    _assert_same_topology(expected, topology.build(faces, len(verts)))
+
+
+def test_c_kernels_are_the_default_from_small_arrays(monkeypatch) -> None:
+    if not kernels.c_available():
+        pytest.skip("the C kernels are not installed")
+    monkeypatch.setenv("MESHCHECK_KERNELS", "auto")
+    assert kernels.path(kernels.MIN_ELEMENTS_C) == "c"
+    assert kernels.path(kernels.MIN_ELEMENTS_C - 1) == "numpy"
+    monkeypatch.setenv("MESHCHECK_KERNELS", "c")
+    assert kernels.path(1) == "c"
+    monkeypatch.setenv("MESHCHECK_KERNELS", "numpy")
+    assert kernels.path(10**9) == "numpy"
+
+
+def test_c_kernels_reject_bad_input() -> None:
+    """Sizes and indices are checked before any loop: a ValueError, never a stray write."""
+    if not kernels.c_available():
+        pytest.skip("the C kernels are not installed")
+    from meshcheck.core import _ckernels as c
+
+    faces = np.array([[0, 1, 5]], dtype=np.int64)
+    with pytest.raises(ValueError, match="out of range"):
+        c.edge_table(faces, 3)
+    with pytest.raises(ValueError, match="out of range"):
+        c.corner_fans(faces, 3)
+    with pytest.raises(ValueError, match="out of range"):
+        c.components(2, np.array([0, 2]), np.array([1, 0]), np.empty(2, dtype=np.int64))
+    out = np.empty(3)
+    with pytest.raises(ValueError, match="expected"):
+        c.face_measures(np.eye(3), faces, np.zeros(3), out, out, out, out, out)
+    with pytest.raises(ValueError):
+        c.group_rows(np.zeros((2, 3)), b"", False, np.empty(1, dtype=np.int64))
+    read_only = np.empty(2, dtype=np.int64)
+    read_only.flags.writeable = False
+    with pytest.raises((BufferError, TypeError)):  # outputs must be writable
+        c.group_rows(np.zeros((2, 3)), b"", False, read_only)
+    shared = np.zeros((4, 3))
+    shared[1] = shared[3] = 1.0
+    group = np.empty(4, dtype=np.int64)
+    assert c.group_rows(shared, b"", True, group) == 2
+    assert group.tolist() == [0, 1, 0, 1]
+
+
 def test_preload_loads_in_a_thread_and_settings_are_honoured(monkeypatch) -> None:
     import threading
 
+    monkeypatch.setattr(kernels, "_c_module", None)  # numba's preload is for installs without C
+    monkeypatch.setattr(kernels, "_c_tried", True)
     monkeypatch.setattr(kernels, "_tried", False)
     monkeypatch.setattr(kernels, "_module", None)
     monkeypatch.setenv("MESHCHECK_KERNELS", "numpy")
