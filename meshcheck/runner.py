@@ -50,11 +50,23 @@ def error_report(
     )
 
 
+#: `--format html` names a private folder in this environment variable before the workers
+#: start (spawned workers see it too): each analysis then also leaves its file's DefectView
+#: there (`meshcheck.report.html.keep_view`), so the page draws the run's own analysis
+#: instead of reading and analysing every file a second time. The cache is not read then.
+VIEW_DIR_ENV = "MESHCHECK_VIEW_DIR"
+
+
 def check_path(path: str, options: CheckOptions, cache_dir: str | None = None) -> FileReport:
     """Analyse one file; every failure becomes an error record, never an exception.
 
     With `cache_dir`, a report for the same bytes, meshcheck version and options is reused.
     """
+    import os
+
+    views = os.environ.get(VIEW_DIR_ENV)
+    if views:
+        return _guarded(path, options, lambda: _analyse(path, options, views=views))
     if cache_dir is None:
         return _guarded(path, options, lambda: _analyse(path, options))
     return _guarded(path, options, lambda: _cached(path, options, cache_dir))
@@ -106,7 +118,9 @@ def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
     return report
 
 
-def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> FileReport:
+def _analyse(
+    path: str, options: CheckOptions, data: bytes | None = None, views: str | None = None
+) -> FileReport:
     from meshcheck.core import kernels
     from meshcheck.io import load, load_bytes
 
@@ -121,8 +135,24 @@ def _analyse(path: str, options: CheckOptions, data: bytes | None = None) -> Fil
             "MC008", f"{mesh.faces.shape[0]} triangles, above --max-faces {options.max_faces}"
         )
     clock.lap("read")
-    report = _analyse_mesh(path, options, mesh, clock)
+    if not views:
+        return _with_objects(_analyse_mesh(path, options, mesh, clock), path, options, mesh)
+    ctx = _context(path, options, mesh, clock)
+    report = _checked(ctx, clock)
+    _keep_view(views, report, ctx)
+    del ctx  # a container's objects are analysed next, one at a time
     return _with_objects(report, path, options, mesh)
+
+
+def _keep_view(folder: str, report: FileReport, ctx: Any) -> None:
+    """Leave the analysis's view for the HTML page; a view that fails costs only the picture
+    (the page then analyses the file itself), never the report."""
+    import contextlib
+
+    from meshcheck.report.html import keep_view
+
+    with contextlib.suppress(Exception):
+        keep_view(folder, report, ctx)
 
 
 def _with_objects(report: FileReport, path: str, options: CheckOptions, mesh: Any) -> FileReport:

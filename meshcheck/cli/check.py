@@ -4,10 +4,11 @@ supervised workers, the report out, the exit code. The work lives in `meshcheck.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import stat
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -165,9 +166,35 @@ def check(**flags: Any) -> None:
     known = _known_baseline(args.baseline)
     stream_out = args.fmt == "jsonl" and not args.output and not args.write_baseline
     stream = JsonlStream(known) if stream_out else None
-    reports = _run(files, options, config, settings, args, stream)
-    reports = _with_unreadable(reports, unreadable, options, stream)
-    _emit(reports, options, config, args, known, stream)
+    with _views_kept(args.fmt) as views:
+        reports = _run(files, options, config, settings, args, stream)
+        reports = _with_unreadable(reports, unreadable, options, stream)
+        _emit(reports, options, config, args, known, stream, views)
+
+
+@contextlib.contextmanager
+def _views_kept(fmt: str) -> Iterator[str | None]:
+    """For `--format html`: a private folder the workers leave each file's view in (see
+    `meshcheck.runner.VIEW_DIR_ENV`), removed with everything in it after the report."""
+    if fmt != "html":
+        yield None
+        return
+    import shutil
+    import tempfile
+
+    from meshcheck.runner import VIEW_DIR_ENV
+
+    folder = tempfile.mkdtemp(prefix="meshcheck-views-")
+    before = os.environ.get(VIEW_DIR_ENV)
+    os.environ[VIEW_DIR_ENV] = folder
+    try:
+        yield folder
+    finally:
+        if before is None:
+            os.environ.pop(VIEW_DIR_ENV, None)
+        else:
+            os.environ[VIEW_DIR_ENV] = before
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _config(args: CheckArgs) -> Any:
@@ -459,8 +486,10 @@ def _emit(
     args: CheckArgs,
     known: Any,
     stream: JsonlStream | None,
+    views: str | None = None,
 ) -> None:
-    """Baseline, summary, the report to its place, and the exit code."""
+    """Baseline, summary, the report to its place, and the exit code (`views`: the folder
+    of the run's kept views, for the HTML page)."""
     from meshcheck.batch import baseline
     from meshcheck.report import formatter, summarize
 
@@ -480,7 +509,10 @@ def _emit(
         sys.exit(int(exit_code(reports, options, args.exit_zero)))
     use_color = want_color(args.color, args.output)
     render = formatter(args.fmt)
-    text = render(reports, options, summary, color=use_color, quiet=args.quiet, configs=config.used)
+    extra: dict[str, Any] = {"views": views} if views else {}
+    text = render(
+        reports, options, summary, color=use_color, quiet=args.quiet, configs=config.used, **extra
+    )
     if args.output:
         write_atomic(args.output, text)
     else:

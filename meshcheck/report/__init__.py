@@ -38,6 +38,7 @@ FORMATTERS: dict[str, tuple[str, str]] = {
     "sarif": ("meshcheck.report.sarif", "render"),
     "junit": ("meshcheck.report.junit", "render"),
     "github": ("meshcheck.report.github", "render"),
+    "html": ("meshcheck.report.html", "render"),
 }
 
 
