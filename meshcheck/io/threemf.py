@@ -264,6 +264,19 @@ class _Archive:
         return self.parts[key]
 
 
+def _closing(text: bytes, tag: bytes, start: int) -> re.Match[bytes] | None:
+    """The `</tag>` closing the list opened before `start` (found by a byte search, which
+    runs at memory speed over a list's megabytes, then matched exactly)."""
+    pattern = re.compile(rb"</" + re.escape(tag) + rb"\s*>")
+    at = text.find(b"</" + tag, start)
+    while at >= 0:
+        found = pattern.match(text, at)
+        if found is not None:
+            return found
+        at = text.find(b"</" + tag, at + 1)
+    return None
+
+
 def _hollow(text: bytes, path: str) -> tuple[bytes, list[bytes], list[Span]]:
     """The model XML with every <vertices>/<triangles> list replaced by an empty element that
     names its block, the blocks, and where each was: the structure is then a small DOM, the
@@ -273,15 +286,13 @@ def _hollow(text: bytes, path: str) -> tuple[bytes, list[bytes], list[Span]]:
     blocks: list[bytes] = []
     spans: list[Span] = []
     at = 0
-    for match in _OPEN.finditer(text):
-        if match.start() < at:  # inside a block already taken
-            continue
+    while (match := _OPEN.search(text, at)) is not None:  # the search resumes after a block
         tag = match.group("tag")
         if match.group("empty"):
             body, end = b"", match.end()
             body_start = body_end = match.end()
         else:
-            close = re.compile(rb"</" + re.escape(tag) + rb"\s*>").search(text, match.end())
+            close = _closing(text, tag, match.end())
             if close is None:
                 raise MeshReadError("MC013", f"3MF part {path}: <{tag.decode()}> is never closed")
             body, end = text[match.end() : close.start()], close.end()
@@ -296,6 +307,16 @@ def _hollow(text: bytes, path: str) -> tuple[bytes, list[bytes], list[Span]]:
     return b"".join(pieces), blocks, spans
 
 
+def _count(block: bytes, element: bytes, pattern: re.Pattern[bytes]) -> int:
+    """How many `<element` start tags `block` holds: a byte count when every one is written
+    `<element ` without a prefix (what writers do; ~10× faster than the regular expression),
+    else the expression's count."""
+    plain = block.count(b"<" + element)
+    if plain == block.count(b"<" + element + b" ") and b":" + element not in block:
+        return plain
+    return len(pattern.findall(block))
+
+
 def _fast_numbers(
     block: bytes, element: bytes, names: tuple[bytes, ...], n: int, dtype: Any
 ) -> Any:
@@ -308,11 +329,13 @@ def _fast_numbers(
     import warnings
 
     marked = block
-    for k, name in enumerate(names):
-        marked = marked.replace(b" " + name + b"=", b" " + b"ABC"[k : k + 1] + b"=")
+    if any(c in _NUMERIC for name in names for c in name):  # v1 v2 v3: mark them first
+        for k, name in enumerate(names):
+            marked = marked.replace(b" " + name + b"=", b" " + b"ABC"[k : k + 1] + b"=")
+        names = (b"A", b"B", b"C")
     skeleton = marked.translate(None, delete=_NUMERIC + b" \t\r\n")
     tag = element.translate(None, delete=_NUMERIC)
-    if skeleton != (b"<" + tag + b'A=""B=""C=""/>') * n:
+    if skeleton != (b"<" + tag + b"".join(name + b'=""' for name in names) + b"/>") * n:
         return None
     text = marked.replace(b"<" + element, b" ").translate(_TO_SPACES)
     try:
@@ -393,7 +416,10 @@ def _place(
         vertices, triangles = _mesh_arrays(part, mesh, name, found.max_faces)
         names = " › ".join(dict.fromkeys(n for n, _ in trail if n))
         ident = " › ".join(i for _, i in trail)
-        found.placements.append(Placement(names, ident, vertices, triangles, transform))
+        key = f"{part.path} › object {object_id}"  # one object placed twice: its instances
+        found.placements.append(
+            Placement(names, ident, vertices, triangles, transform, mesh_key=key)
+        )
         found.uses.append((part, object_id or "", obj))
         return
     components = obj.find(f"{{{CORE}}}components")
@@ -417,8 +443,8 @@ def _mesh_arrays(
 ) -> tuple[np.ndarray, np.ndarray]:
     vertex_text = _block(part, mesh.find(f"{{{CORE}}}vertices"), "vertices")
     triangle_text = _block(part, mesh.find(f"{{{CORE}}}triangles"), "triangles")
-    n_vertices = len(_VERTEX.findall(vertex_text))
-    n_triangles = len(_TRIANGLE.findall(triangle_text))
+    n_vertices = _count(vertex_text, b"vertex", _VERTEX)
+    n_triangles = _count(triangle_text, b"triangle", _TRIANGLE)
     if max_faces is not None and n_triangles > max_faces:
         raise MeshReadError(
             "MC008", f"{name}: {n_triangles} triangles, above --max-faces {max_faces}"

@@ -198,11 +198,11 @@ def test_each_object_is_repaired_and_the_rest_is_copied_byte_for_byte(tmp_path: 
     assert (stats["vertices"], stats["edges"], stats["faces"]) == (32, 72, 48)
     assert (stats["closed"], stats["winding_consistent"], stats["components"]) == (True, True, 4)
     assert stats["volume"] == pytest.approx(4000.0, rel=1e-12)
-    assert [(o["name"], o["verdict"]) for o in written.objects] == [
-        ("Good", "closed oriented solid, genus 0, 1 component"),
-        ("Flipped", "closed oriented solid, genus 0, 1 component"),
-        ("Flipped", "closed oriented solid, genus 0, 1 component"),
-        ("Bracket", "closed oriented solid, genus 0, 1 component"),
+    # object 2 is placed twice (once mirrored): one object record with its two instances
+    assert [(o["name"], o["verdict"], len(o["instances"])) for o in written.objects] == [
+        ("Good", "closed oriented solid, genus 0, 1 component", 1),
+        ("Flipped", "closed oriented solid, genus 0, 1 component", 2),
+        ("Bracket", "closed oriented solid, genus 0, 1 component", 1),
     ]
 
 
