@@ -1,11 +1,12 @@
 """PNG pictures of a model and its defects: a numpy z-buffer rasterizer, headless, no GPU.
 
 `render_png(view)` draws a `DefectView` (meshcheck.report.view) with an orthographic camera
-that frames `view.bounds()`: flat-shaded triangles (a head light plus ambient, both sides lit,
-back faces darker) in their shell's colour, then the defect overlays with a depth test and a
-small bias, so an edge lying on the surface shows and one behind the model does not, and a
-legend of the classes present. Colours and marks are those of `meshcheck.report.palette`; the
-overlays are drawn unshaded, so the boundary red stays the saturated red of the contract.
+that frames the model (`view.bounds()`, fitted tightly along the view): flat-shaded triangles
+(a head light plus ambient, both sides lit, back faces darker) in their shell's colour, then
+the defect overlays with a depth test and a small bias, so an edge lying on the surface shows
+and one behind the model does not, and a legend of the classes present. Colours and marks are
+those of `meshcheck.report.palette`; the overlays are drawn unshaded, so the boundary red stays
+the saturated red of the contract.
 
 How it stays fast without a Python loop per triangle or pixel: triangles are grouped by the
 size of their pixel bounding box (powers of two up to 32 in x and in y); a group's boxes are cut
@@ -25,7 +26,7 @@ from __future__ import annotations
 import struct
 import zlib
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -124,16 +125,12 @@ def camera_for(
     right = np.cross(up_hint, towards)
     right = right / np.sqrt(right[0] ** 2 + right[1] ** 2 + right[2] ** 2)
     up = np.cross(towards, right)
-    low, high = (np.asarray(b, dtype=np.float64) for b in view.bounds())
-    centre = (low + high) / 2.0
-    box = (low, high)
-    corners = np.array(
-        [[box[i][0], box[j][1], box[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)]
-    )
-    q = corners - centre
-    along = [q[:, 0] * v[0] + q[:, 1] * v[1] + q[:, 2] * v[2] for v in (right, up, towards)]
-    half_x, half_y = float(np.abs(along[0]).max()), float(np.abs(along[1]).max())
-    depth = -along[2]
+    low, high = _box(view)
+    box_centre = (low + high) / 2.0
+    spans = _spans_along(view, box_centre, (right, up, towards))
+    (x_low, x_high), (y_low, y_high), (d_low, d_high) = spans
+    centre = box_centre + right * ((x_low + x_high) / 2.0) + up * ((y_low + y_high) / 2.0)
+    half_x, half_y = (x_high - x_low) / 2.0, (y_high - y_low) / 2.0
     legend = _legend_height(view, width, height)
     margin = MARGIN * min(width, height - legend)
     room_x, room_y = max(width / 2.0 - margin, 1.0), max((height - legend) / 2.0 - margin, 1.0)
@@ -141,7 +138,7 @@ def camera_for(
     scale = min(fits) if fits else 1.0
     if not np.isfinite(scale) or scale <= 0:
         scale = 1.0
-    near, far = float(depth.min()), float(depth.max())
+    near, far = -d_high, -d_low  # the centre moved across the view only: depths keep
     depth_range = far - near if far > near else 1.0
     if not np.isfinite(depth_range):
         depth_range = 1.0
@@ -158,6 +155,42 @@ def camera_for(
         near=near,
         depth_range=depth_range,
     )
+
+
+def _finite_chunks(view: DefectView) -> Iterator[np.ndarray]:
+    """The finite points of the model and its overlays, float64, in bounded chunks."""
+    for part in [view.points] + [o.coordinates for o in view.overlays]:
+        flat = np.asarray(part).reshape(-1, 3)
+        for start in range(0, flat.shape[0], _TRIANGLE_CHUNK):
+            p = flat[start : start + _TRIANGLE_CHUNK].astype(np.float64)
+            p = p[_finite_rows(p)]
+            if p.shape[0]:
+                yield p
+
+
+def _box(view: DefectView) -> tuple[np.ndarray, np.ndarray]:
+    """`view.bounds()` (the same box) without concatenating millions of overlay points."""
+    low, high = np.full(3, np.inf), np.full(3, -np.inf)
+    for p in _finite_chunks(view):
+        low, high = np.minimum(low, p.min(axis=0)), np.maximum(high, p.max(axis=0))
+    if not (low <= high).all():
+        return np.zeros(3), np.zeros(3)
+    return low, high
+
+
+def _spans_along(
+    view: DefectView, origin: np.ndarray, axes: tuple[np.ndarray, ...]
+) -> list[tuple[float, float]]:
+    """(low, high) of the model's finite points (and overlays) along each axis, from
+    `origin`; (0, 0) when there is none. Min and max are exact, so no order matters."""
+    spans = [(np.inf, -np.inf)] * len(axes)
+    for chunk in _finite_chunks(view):
+        p = chunk - origin
+        for k, v in enumerate(axes):
+            along = p[:, 0] * v[0] + p[:, 1] * v[1] + p[:, 2] * v[2]
+            low, high = spans[k]
+            spans[k] = (min(low, float(along.min())), max(high, float(along.max())))
+    return [(low, high) if low <= high else (0.0, 0.0) for low, high in spans]
 
 
 def _triple(vector: np.ndarray) -> tuple[float, float, float]:
@@ -199,12 +232,15 @@ def render_picture(
     height: int = 600,
     direction: str | Sequence[float] = "iso",
     overlays: bool = True,
+    camera: Camera | None = None,
 ) -> Picture:
     """The view drawn into arrays; `overlays=False` leaves out the defect overlays and the
-    legend but keeps the same camera (to compare a picture with and without them)."""
-    if width < 1 or height < 1:
-        raise ValueError("the picture needs at least one pixel")
-    camera = camera_for(view, width, height, direction)
+    legend but keeps the same camera (to compare a picture with and without them). A given
+    `camera` replaces the one `camera_for` would make (its size wins over width/height)."""
+    if camera is None:
+        if width < 1 or height < 1:
+            raise ValueError("the picture needs at least one pixel")
+        camera = camera_for(view, width, height, direction)
     with np.errstate(all="ignore"):  # non-finite input is dropped, never warned about
         return _render(view, camera, overlays)
 
@@ -234,6 +270,7 @@ def _render(view: DefectView, camera: Camera, overlays: bool) -> Picture:
         for overlay in sorted(view.overlays, key=lambda o: _DRAW_ORDER.index(o.name)):
             _draw_overlay(canvas, overlay.name, overlay.coordinates, camera, surface_t)
         _draw_legend(canvas, view)
+        canvas.finish()
     return Picture(
         rgb=rgb.reshape(height, width, 3),
         label=label.reshape(height, width),
@@ -256,16 +293,16 @@ def _rasterize(
 ) -> None:
     """Fold triangles (x, y, t of shape (n, 3), numbered from `first_id`) into `keys`."""
     width, height = camera.width, camera.height
-    finite = np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1) & np.isfinite(t).all(axis=1)
+    finite = _finite_rows(x) & _finite_rows(y) & _finite_rows(t)
     x, y, t = (np.where(finite[:, None], a, 0.0) for a in (x, y, t))
     x0, x1, x2 = x[:, 0], x[:, 1], x[:, 2]
     y0, y1, y2 = y[:, 0], y[:, 1], y[:, 2]
     area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
     # pixel (c, r) has its centre at (c + 0.5, r + 0.5)
-    c_low = np.ceil(np.clip(x.min(axis=1), -2.0, width + 2.0) - 0.5)
-    c_high = np.floor(np.clip(x.max(axis=1), -2.0, width + 2.0) - 0.5)
-    r_low = np.ceil(np.clip(y.min(axis=1), -2.0, height + 2.0) - 0.5)
-    r_high = np.floor(np.clip(y.max(axis=1), -2.0, height + 2.0) - 0.5)
+    c_low = np.ceil(np.clip(_row_min(x), -2.0, width + 2.0) - 0.5)
+    c_high = np.floor(np.clip(_row_max(x), -2.0, width + 2.0) - 0.5)
+    r_low = np.ceil(np.clip(_row_min(y), -2.0, height + 2.0) - 0.5)
+    r_high = np.floor(np.clip(_row_max(y), -2.0, height + 2.0) - 0.5)
     c_low, r_low = np.maximum(c_low, 0).astype(np.int64), np.maximum(r_low, 0).astype(np.int64)
     c_high = np.minimum(c_high, width - 1).astype(np.int64)
     r_high = np.minimum(r_high, height - 1).astype(np.int64)
@@ -289,7 +326,7 @@ def _rasterize(
     grad_x = ((tb - ta) * (y2[ids] - ya) - (tc - ta) * (y1[ids] - ya)) / ar
     grad_y = ((tc - ta) * (x1[ids] - xa) - (tb - ta) * (x2[ids] - xa)) / ar
     plane = (grad_x, grad_y, ta - grad_x * xa - grad_y * ya)
-    t_low, t_high = t[ids].min(axis=1), t[ids].max(axis=1)
+    t_low, t_high = _row_min(t[ids]), _row_max(t[ids])
     box = (c_low[ids], c_high[ids], r_low[ids], r_high[ids])
     tile_x = np.minimum(np.searchsorted(_TILES, box[1] - box[0] + 1), len(_TILES) - 1)
     tile_y = np.minimum(np.searchsorted(_TILES, box[3] - box[2] + 1), len(_TILES) - 1)
@@ -315,6 +352,23 @@ def _rasterize(
             np.minimum.at(keys, (py * width + px)[inside], key[inside])
 
 
+def _finite_rows(a: np.ndarray) -> np.ndarray:
+    """Rows of a narrow (n, k) array whose values are all finite (column by column: numpy's
+    reductions along a short last axis are slow)."""
+    finite = np.isfinite(a[:, 0])
+    for k in range(1, a.shape[1]):
+        finite &= np.isfinite(a[:, k])
+    return finite
+
+
+def _row_min(a: np.ndarray) -> np.ndarray:
+    return np.minimum(np.minimum(a[:, 0], a[:, 1]), a[:, 2])
+
+
+def _row_max(a: np.ndarray) -> np.ndarray:
+    return np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2])
+
+
 def _tiles(
     members: np.ndarray, box: tuple[np.ndarray, ...], size_x: int, size_y: int
 ) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -324,20 +378,25 @@ def _tiles(
     across = (c_high - c_low) // size_x + 1
     down = (r_high - r_low) // size_y + 1
     count = across * down
-    per_chunk = max(1, _CANDIDATES // (size_x * size_y))
-    ends = np.cumsum(count)
-    first = 0
-    while first < members.size:
-        done = int(ends[first - 1]) if first else 0
-        last = int(np.searchsorted(ends, done + per_chunk, side="right"))
-        last = max(last, first + 1)
-        sel = np.arange(first, last)
+    for part in _spans(count, max(1, _CANDIDATES // (size_x * size_y))):
+        sel = np.arange(part.start, part.stop)
         rep = np.repeat(sel, count[sel])
         starts = np.cumsum(count[sel]) - count[sel]
         within = np.arange(rep.size) - np.repeat(starts, count[sel])
         origin_x = c_low[rep] + (within % across[rep]) * size_x
         origin_y = r_low[rep] + (within // across[rep]) * size_y
         yield members[rep], origin_x, origin_y
+
+
+def _spans(counts: np.ndarray, budget: int) -> Iterator[slice]:
+    """Consecutive runs of items whose counts add up to at most `budget` (one item if it
+    alone is over): the chunks that bound the working memory."""
+    ends = np.cumsum(counts)
+    first = 0
+    while first < counts.size:
+        done = int(ends[first - 1]) if first else 0
+        last = max(int(np.searchsorted(ends, done + budget, side="right")), first + 1)
+        yield slice(first, last)
         first = last
 
 
@@ -377,12 +436,18 @@ class _Canvas:
     label: np.ndarray  # (H*W,)
     width: int
     height: int
+    colours: dict[int, tuple[int, int, int]] = field(default_factory=dict)
 
     def paint(self, cols: np.ndarray, rows: np.ndarray, colour: tuple[int, int, int], lab: int):
+        """Label the pixels (later paint wins); `finish` gives them their colours."""
         keep = (cols >= 0) & (cols < self.width) & (rows >= 0) & (rows < self.height)
-        at = rows[keep] * self.width + cols[keep]
-        self.rgb[at] = colour
-        self.label[at] = lab
+        self.label[rows[keep] * self.width + cols[keep]] = lab
+        self.colours[lab] = colour
+
+    def finish(self) -> None:
+        """Colour every painted pixel by its final label (one pass per label, not per paint)."""
+        for lab, colour in sorted(self.colours.items()):
+            self.rgb[self.label == lab] = colour
 
 
 def _draw_overlay(
@@ -420,33 +485,64 @@ def _draw_lines(
 ) -> None:
     """Segments sampled every half pixel; a visible sample stamps the square brush. The
     non-manifold class is dashed (6 px on, 4 off, along each segment)."""
-    limit = 4 * (camera.width + camera.height)
     brush = np.arange(-LINE_RADIUS, LINE_RADIUS + 1)
     brush_x, brush_y = np.tile(brush, brush.size), np.repeat(brush, brush.size)
-    per_chunk = max(1, _CANDIDATES // (limit // 8 + 1))
-    for start in range(0, lines.shape[0], per_chunk):
-        chunk = lines[start : start + per_chunk]
-        x, y, t = camera.project(chunk.reshape(-1, 3))
+    for start in range(0, lines.shape[0], _TRIANGLE_CHUNK):
+        x, y, t = camera.project(lines[start : start + _TRIANGLE_CHUNK].reshape(-1, 3))
         x, y, t = x.reshape(-1, 2), y.reshape(-1, 2), t.reshape(-1, 2)
-        finite = np.isfinite(x).all(axis=1) & np.isfinite(y).all(axis=1) & np.isfinite(t).all(1)
+        finite = _finite_rows(x) & _finite_rows(y) & _finite_rows(t)
         x, y, t = x[finite], y[finite], t[finite]
-        x, y = np.clip(x, -limit, limit), np.clip(y, -limit, limit)
-        length = np.sqrt((x[:, 1] - x[:, 0]) ** 2 + (y[:, 1] - y[:, 0]) ** 2)
-        samples = np.minimum(np.ceil(length * 2.0), limit).astype(np.int64) + 1
-        seg = np.repeat(np.arange(samples.size), samples)
-        step = np.arange(seg.size) - np.repeat(np.cumsum(samples) - samples, samples)
-        s = step / np.maximum(samples[seg] - 1, 1)
-        sx = x[seg, 0] + s * (x[seg, 1] - x[seg, 0])
-        sy = y[seg, 0] + s * (y[seg, 1] - y[seg, 0])
-        st = t[seg, 0] + s * (t[seg, 1] - t[seg, 0])
-        cols, rows = np.floor(sx).astype(np.int64), np.floor(sy).astype(np.int64)
-        keep = _visible(camera, surface_t, cols, rows, st)
-        if name == "nonmanifold":
-            keep &= np.mod(s * length[seg], 10.0) < 6.0
-        cols, rows = cols[keep], rows[keep]
-        spread_x = (cols[:, None] + brush_x).reshape(-1)
-        spread_y = (rows[:, None] + brush_y).reshape(-1)
-        canvas.paint(spread_x, spread_y, colour, lab)
+        full = np.sqrt((x[:, 1] - x[:, 0]) ** 2 + (y[:, 1] - y[:, 0]) ** 2)
+        enter, leave = _clip_segments(x, y, camera.width, camera.height, LINE_RADIUS + 1)
+        x, y, t = (_along(a, enter, leave) for a in (x, y, t))
+        inside = leave >= enter
+        dash_start, length = enter * full, np.where(inside, leave - enter, 0.0) * full
+        samples = np.where(inside, np.ceil(length * 2.0).astype(np.int64) + 1, 0)
+        for part in _spans(samples, max(1, _CANDIDATES // brush_x.size)):
+            n = samples[part]
+            seg = np.repeat(np.arange(part.start, part.stop), n)
+            step = np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n)
+            s = step / np.maximum(samples[seg] - 1, 1)
+            sx = x[seg, 0] + s * (x[seg, 1] - x[seg, 0])
+            sy = y[seg, 0] + s * (y[seg, 1] - y[seg, 0])
+            st = t[seg, 0] + s * (t[seg, 1] - t[seg, 0])
+            cols, rows = np.floor(sx).astype(np.int64), np.floor(sy).astype(np.int64)
+            keep = _visible(camera, surface_t, cols, rows, st)
+            if name == "nonmanifold":
+                keep &= np.mod(dash_start[seg] + s * length[seg], 10.0) < 6.0
+            cols, rows = cols[keep], rows[keep]
+            spread_x = (cols[:, None] + brush_x).reshape(-1)
+            spread_y = (rows[:, None] + brush_y).reshape(-1)
+            canvas.paint(spread_x, spread_y, colour, lab)
+
+
+def _clip_segments(
+    x: np.ndarray, y: np.ndarray, width: int, height: int, margin: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(enter, leave) fractions of each segment (x, y of shape (n, 2)) inside the picture
+    grown by `margin` pixels (Liang–Barsky); enter > leave for a segment entirely outside."""
+    x0, y0 = x[:, 0], y[:, 0]
+    dx, dy = x[:, 1] - x0, y[:, 1] - y0
+    enter, leave = np.zeros(x0.size), np.ones(x0.size)
+    for p, q in (
+        (-dx, x0 + margin),
+        (dx, width + margin - x0),
+        (-dy, y0 + margin),
+        (dy, height + margin - y0),
+    ):
+        ratio = q / np.where(p != 0, p, 1.0)
+        enter = np.where(p < 0, np.maximum(enter, ratio), enter)
+        leave = np.where(p > 0, np.minimum(leave, ratio), leave)
+        leave = np.where((p == 0) & (q < 0), -1.0, leave)
+    outside = ~(enter <= leave)
+    return np.where(outside, 1.0, enter), np.where(outside, 0.0, leave)
+
+
+def _along(values: np.ndarray, enter: np.ndarray, leave: np.ndarray) -> np.ndarray:
+    """(n, 2) end values of the clipped segments (a segment outside collapses to nothing:
+    its samples are later dropped as off the picture)."""
+    delta = values[:, 1] - values[:, 0]
+    return np.stack([values[:, 0] + enter * delta, values[:, 0] + leave * delta], axis=1)
 
 
 def _draw_points(
@@ -630,7 +726,7 @@ def text_pixels(text: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def encode_png(rgb: np.ndarray) -> bytes:
-    """An (H, W, 3) uint8 array as a PNG: 8-bit RGB, every row filtered "Up", zlib level 9,
+    """An (H, W, 3) uint8 array as a PNG: 8-bit RGB, every row filtered "Up", zlib level 6,
     no ancillary chunks (nothing that changes between runs)."""
     pixels = np.ascontiguousarray(rgb, dtype=np.uint8)
     height, width = pixels.shape[:2]
@@ -643,7 +739,7 @@ def encode_png(rgb: np.ndarray) -> bytes:
     return (
         b"\x89PNG\r\n\x1a\n"
         + _chunk(b"IHDR", header)
-        + _chunk(b"IDAT", zlib.compress(filtered.tobytes(), 9))
+        + _chunk(b"IDAT", zlib.compress(filtered.tobytes(), 6))
         + _chunk(b"IEND", b"")
     )
 

@@ -363,6 +363,24 @@ def test_degenerate_views_render() -> None:
     assert render_picture(big, 60, 40).rgb.shape == (40, 60, 3)
 
 
+def test_lines_reaching_far_outside_are_clipped_straight() -> None:
+    """A segment from far off one side to far off the other crosses the picture as the same
+    straight line; a segment entirely outside draws nothing."""
+    cube = view_of("cube.off")
+    through = np.array([[[-1e6, -1e6, -1e6], [1e6, 1e6, 1e6]]], np.float32)  # the diagonal
+    outside = np.array([[[50.0, 0.0, 0.0], [60.0, 0.0, 0.0]]], np.float32)
+    lines = np.concatenate([through, outside])
+    view = replace(cube, overlays=(Overlay("nonmanifold", "lines", lines, 2),))
+    camera = camera_for(view_of("cube.off"), 400, 300)  # framing the cube, not the lines
+    picture = render_picture(replace(view, triangles=view.triangles[:0]), camera=camera)
+    rows, cols = np.nonzero(picture.label[:-40] == CLASS_LABEL["nonmanifold"])
+    x, y, _ = camera.project(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]))
+    direction = np.array([x[1] - x[0], y[1] - y[0]])
+    direction /= np.hypot(*direction)
+    distance = np.abs((cols + 0.5 - x[0]) * direction[1] - (rows + 0.5 - y[0]) * direction[0])
+    assert rows.size > 300 and distance.max() <= 2.5
+
+
 def test_unknown_view_is_refused() -> None:
     with pytest.raises(ValueError):
         render_png(view_of("cube.off"), 50, 40, "sideways")
