@@ -235,6 +235,7 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
     if tri.shape[0] >= locality_min_faces():
         tri, analysed, file_vertex = _reorder(mesh, tri, analysed, file_vertex)
         clock.lap("reorder")
+    early = _early_crossings(mesh.vertices[file_vertex], tri, options)
     topo = topology.build(tri, welded.n_welded)
     # "earlier" means earlier in the file; `analysed` holds each face's file position
     duplicate = topology.repeated_faces(tri, topo.twin_candidates, analysed)
@@ -248,7 +249,10 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
     if duplicate.size:
         n = tri.shape[0]
         repeats = (tri.reshape(-1), np.full(n, 3), np.arange(0, 3 * n, 3))
-    crossing = _crossings(mesh.vertices[file_vertex], tri, geom.finite, options, None, repeats)
+    if early is not None and not duplicate.size and geom.finite:
+        crossing = early.result()
+    else:
+        crossing = _crossings(mesh.vertices[file_vertex], tri, geom.finite, options, None, repeats)
     clock.lap("self_intersections")
     file_stats = stats.compute(
         mesh,
@@ -277,6 +281,32 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
         crossings=crossing,
     )
     return ctx
+
+
+#: analysis threads one file may use (the CLI sets it from `-j` when it checks one file);
+#: with 2 or more, the self-intersection test of a big triangle mesh runs beside the topology
+THREADS = 1
+#: triangles from which that is worth a thread
+THREADED_MIN_FACES = 100_000
+
+
+def _early_crossings(points: Any, triangles: Any, options: CheckOptions) -> Any:
+    """The self-intersection test started in a second thread (its kernels and numpy release
+    the GIL) while topology and geometry run, or None where it is not worth it. Its answer is
+    used unless the file has repeated faces, which the count must know of first (rare): then
+    the test runs again, after the topology, exactly as without the thread."""
+    import numpy as np
+
+    if THREADS < 2 or triangles.shape[0] < THREADED_MIN_FACES or not options.self_intersections:
+        return None
+    if not np.isfinite(points).all():
+        return None
+    from concurrent.futures import ThreadPoolExecutor
+
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="meshcheck-crossings")
+    future = pool.submit(_crossings, points, triangles, True, options)
+    pool.shutdown(wait=False)
+    return future
 
 
 def _crossings(
