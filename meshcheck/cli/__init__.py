@@ -1,4 +1,4 @@
-"""The command line (click wiring only): `check`, `fix`, `rules`, `explain`.
+"""The command line (click wiring only): `check`, `fix`, `render`, `rules`, `explain`.
 
 `meshcheck.cli:run` is the console entry point; `main` is the click group. Only click and the
 standard library load here, so `--version`, `rules` and `explain` never import numpy.

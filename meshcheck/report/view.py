@@ -67,11 +67,20 @@ class DefectView:
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) corners of the model's box (of the overlays when there is no model)."""
         parts = [self.points.reshape(-1, 3)] + [o.coordinates.reshape(-1, 3) for o in self.overlays]
-        stacked = np.concatenate([p for p in parts if p.size] or [np.zeros((1, 3), np.float32)])
-        finite = stacked[np.isfinite(stacked).all(axis=1)]
-        if not finite.size:
-            finite = np.zeros((1, 3), np.float32)
-        return finite.min(axis=0), finite.max(axis=0)
+        lows, highs = [], []
+        with np.errstate(invalid="ignore"):
+            for part in parts:  # per array: no copy of millions of overlay points
+                if part.size:
+                    lows.append(np.fmin.reduce(part, axis=0))
+                    highs.append(np.fmax.reduce(part, axis=0))
+        if not lows:
+            return np.zeros(3, np.float32), np.zeros(3, np.float32)
+        low = np.fmin.reduce(np.array(lows), axis=0)  # fmin/fmax skip NaN
+        high = np.fmax.reduce(np.array(highs), axis=0)
+        finite = np.isfinite(low) & np.isfinite(high)
+        return np.where(finite, low, 0).astype(np.float32), np.where(finite, high, 0).astype(
+            np.float32
+        )
 
 
 def defect_view(
