@@ -43,7 +43,7 @@ PNG_FALLBACK_FILES = 20
 #: the default camera: looking from this direction (z up), vertical field of view in degrees,
 #: and the bounding sphere filling 1/margin of the narrower side. viewer.js reads these from
 #: the page; tests project with them
-CAMERA = {"direction": [1.0, -1.6, 1.2], "up": [0.0, 0.0, 1.0], "fov": 35.0, "margin": 1.15}
+CAMERA = {"direction": [1.0, -1.6, 1.2], "up": [0.0, 0.0, 1.0], "fov": 35.0, "margin": 1.08}
 #: boundary and non-manifold lines, CSS pixels
 LINE_WIDTH = 3.0
 
@@ -195,7 +195,24 @@ def payload(view: Any) -> dict[str, Any]:
             for o in view.overlays
         ],
         "bounds": [[float(v) for v in low], [float(v) for v in high]],
+        "radius": reach(view),
     }
+
+
+def reach(view: Any) -> float:
+    """How far the drawn points reach from the centre of the view's box: the default camera
+    fits this sphere (tighter than the box's own for round models)."""
+    import numpy as np
+
+    low, high = view.bounds()
+    centre = (low.astype(np.float64) + high) / 2
+    parts = [view.points.reshape(-1, 3)] + [o.coordinates.reshape(-1, 3) for o in view.overlays]
+    far = 0.0
+    for part in parts:
+        finite = part[np.isfinite(part).all(axis=1)].astype(np.float64)
+        if finite.size:
+            far = max(far, float(np.sqrt(((finite - centre) ** 2).sum(axis=1).max())))
+    return far
 
 
 def script_json(value: Any) -> str:
@@ -211,7 +228,7 @@ def _fallback_png(view: Any) -> str | None:
     except ImportError:
         return None
     try:
-        png: bytes = raster.render_png(view)
+        png: bytes = raster.render_png(view, 640, 480)
     except Exception:  # the fallback is optional; its absence says so on the page
         return None
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")

@@ -7,7 +7,8 @@
  * Test hooks on <body>: data-meshcheck-viewer = "loading" | "ready" (a complete frame has been
  * drawn) | "error" (no WebGL: a message and the static picture if the page has one), and
  * data-meshcheck-canvas = "x,y,width,height" of the drawing area in CSS pixels and
- * data-meshcheck-camera = "target x,y,z,eye x,y,z" after each frame.
+ * data-meshcheck-camera = "target x,y,z,eye x,y,z" after each frame, and
+ * data-meshcheck-ready-ms: milliseconds from navigation to the first frame on screen.
  */
 (function () {
   "use strict";
@@ -133,7 +134,7 @@
   }
 
   function cam() {
-    return config.camera || { direction: [1, -1.6, 1.2], up: [0, 0, 1], fov: 35, margin: 1.15 };
+    return config.camera || { direction: [1, -1.6, 1.2], up: [0, 0, 1], fov: 35, margin: 1.08 };
   }
 
   function size() {
@@ -176,23 +177,21 @@
       .join(",");
   }
 
-  var drawQueued = false;
+  // drawn at once on every change (as three's examples do with OrbitControls): a frame
+  // requested for later may never come in a page that is not being shown
   function draw() {
-    if (!renderer || drawQueued) return;
-    drawQueued = true;
-    requestAnimationFrame(function () {
-      drawQueued = false;
-      aimHeadlight();
-      renderer.render(scene, camera);
-      publishCamera();
-      if (!firstFrameDone) {
-        firstFrameDone = true;
-        // the frame just drawn is presented with the next one
-        requestAnimationFrame(function () {
-          body.dataset.meshcheckViewer = "ready";
-        });
-      }
-    });
+    if (!renderer) return;
+    aimHeadlight();
+    renderer.render(scene, camera);
+    publishCamera();
+    if (!firstFrameDone) {
+      firstFrameDone = true;
+      // the frame just drawn is on screen once the browser has painted it
+      requestAnimationFrame(function () {
+        body.dataset.meshcheckViewer = "ready";
+        if (window.performance) body.dataset.meshcheckReadyMs = Math.round(performance.now());
+      });
+    }
   }
 
   // ------------------------------------------------------------------ camera
@@ -515,7 +514,7 @@
     });
     var low = new THREE.Vector3().fromArray(data.bounds[0]);
     var high = new THREE.Vector3().fromArray(data.bounds[1]);
-    var radius = high.distanceTo(low) / 2;
+    var radius = data.radius > 0 ? data.radius : high.distanceTo(low) / 2;
     model = { center: low.clone().add(high).multiplyScalar(0.5), radius: radius > 0 ? radius : 1 };
     updateLegend(data);
     resize();
