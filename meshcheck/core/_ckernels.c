@@ -894,6 +894,1198 @@ done:
     return result;
 }
 
+/* ==============================================================================
+ * Self-intersections: = meshcheck/core/_numba_self_intersections.py, function for function.
+ *
+ * The filtered predicates use the same formulas in the same evaluation order as
+ * predicates.py (no contraction: -ffp-contract=off), hence the same proven error bounds; a
+ * pair any of whose predicates the filter leaves undecided is returned apart and decided
+ * exactly by the numpy narrow phase, so the answers equal the numpy path's.
+ * ============================================================================== */
+
+/* = predicates.O3_ERR, O2_ERR, O3_LO, O3_HI, O2_LO, O2_HI (checked at import by
+ * self_intersections: a mismatch disables these kernels) */
+#define O3_ERR 0x1p-49
+#define O2_ERR 0x1p-50
+#define O3_LO 0x1p-250
+#define O3_HI 0x1p250
+#define O2_LO 0x1p-480
+#define O2_HI 0x1p480
+#define UND 2
+
+static inline int
+in3(double x)
+{
+    double a = fabs(x);
+    return (a == 0.0) | ((a >= O3_LO) & (a <= O3_HI));
+}
+
+static inline int
+in2(double x)
+{
+    double a = fabs(x);
+    return (a == 0.0) | ((a >= O2_LO) & (a <= O2_HI));
+}
+
+/* = predicates.orient3d_filter: -1, 0, 1, or UND */
+static inline int
+o3(const double *a, const double *b, const double *c, const double *d)
+{
+    double ax = b[0] - a[0], ay = b[1] - a[1], az = b[2] - a[2];
+    double bx = c[0] - a[0], by = c[1] - a[1], bz = c[2] - a[2];
+    double cx = d[0] - a[0], cy = d[1] - a[1], cz = d[2] - a[2];
+    if (!(in3(ax) & in3(ay) & in3(az) & in3(bx) & in3(by) & in3(bz) & in3(cx) & in3(cy) &
+          in3(cz))) {
+        return UND;
+    }
+    double p1 = by * cz, p2 = bz * cy, p3 = bz * cx, p4 = bx * cz, p5 = bx * cy, p6 = by * cx;
+    double det = ax * (p1 - p2) + ay * (p3 - p4) + az * (p5 - p6);
+    double perm = fabs(ax) * (fabs(p1) + fabs(p2)) + fabs(ay) * (fabs(p3) + fabs(p4)) +
+                  fabs(az) * (fabs(p5) + fabs(p6));
+    if (fabs(det) > O3_ERR * perm) {
+        return det > 0.0 ? 1 : -1;
+    }
+    if (perm == 0.0) {
+        return 0;
+    }
+    return UND;
+}
+
+/* = predicates.plane_filter: orient3d(face with plane terms r, p) */
+static inline int
+plane(const double *r, const double *p)
+{
+    double px = p[0] - r[0], py = p[1] - r[1], pz = p[2] - r[2];
+    if (!((r[9] != 0.0) & in3(px) & in3(py) & in3(pz))) {
+        return UND;
+    }
+    double det = r[3] * px + r[4] * py + r[5] * pz;
+    double perm = r[6] * fabs(px) + r[7] * fabs(py) + r[8] * fabs(pz);
+    if (fabs(det) > O3_ERR * perm) {
+        return det > 0.0 ? 1 : -1;
+    }
+    if (perm == 0.0) {
+        return 0;
+    }
+    return UND;
+}
+
+/* = predicates.orient2d_filter on coordinates ((k + 1) % 3, (k + 2) % 3) */
+static inline int
+o2(const double *a, const double *b, const double *c, int k)
+{
+    int i = (k + 1) % 3, j = (k + 2) % 3;
+    double ax = b[i] - a[i], ay = b[j] - a[j], bx = c[i] - a[i], by = c[j] - a[j];
+    if (!(in2(ax) & in2(ay) & in2(bx) & in2(by))) {
+        return UND;
+    }
+    double p1 = ax * by, p2 = ay * bx;
+    double det = p1 - p2, perm = fabs(p1) + fabs(p2);
+    if (fabs(det) > O2_ERR * perm) {
+        return det > 0.0 ? 1 : -1;
+    }
+    if (perm == 0.0) {
+        return 0;
+    }
+    return UND;
+}
+
+static inline int
+weak_same(int x, int y, int z)
+{
+    if (x == UND || y == UND || z == UND) {
+        return UND;
+    }
+    return (x >= 0 && y >= 0 && z >= 0) || (x <= 0 && y <= 0 && z <= 0);
+}
+
+static inline int
+strict_same(int x, int y, int z)
+{
+    if (x == UND || y == UND || z == UND) {
+        return UND;
+    }
+    return (x > 0 && y > 0 && z > 0) || (x < 0 && y < 0 && z < 0);
+}
+
+static inline int
+outside(int o, int s)
+{
+    return s != UND && o * s < 0;
+}
+
+/* = self_intersections._seg_tri_2d for one pair: 1 meets, 0 apart, UND */
+static int
+seg_tri_2d(const double *p, const double *q, const double *t0, const double *t1,
+           const double *t2, int o, int k)
+{
+    int unsure = 0;
+    const double *us[3] = {t0, t1, t2}, *ws[3] = {t1, t2, t0};
+    for (int e = 0; e < 3; e++) {
+        int s1 = o2(us[e], ws[e], p, k), s2 = o2(us[e], ws[e], q, k);
+        if (outside(o, s1) && outside(o, s2)) {
+            return 0;
+        }
+        if (s1 == UND || s2 == UND) {
+            unsure = 1;
+        }
+    }
+    int r = strict_same(o2(p, q, t0, k), o2(p, q, t1, k), o2(p, q, t2, k));
+    if (r == 1) {
+        return 0;
+    }
+    if (unsure || r == UND) {
+        return UND;
+    }
+    return 1;
+}
+
+static int
+outside_all(const double *u, const double *w, int o, const double *x0, const double *x1,
+            const double *x2, int k)
+{
+    int s0 = o2(u, w, x0, k), s1 = o2(u, w, x1, k), s2 = o2(u, w, x2, k);
+    if (outside(o, s0) && outside(o, s1) && outside(o, s2)) {
+        return 1;
+    }
+    if (s0 == UND || s1 == UND || s2 == UND) {
+        return UND;
+    }
+    return 0;
+}
+
+/* = self_intersections._tri_tri_2d for one pair: 1 meets, 0 apart, UND */
+static int
+tri_tri_2d(const double *a0, const double *a1, const double *a2, int oa, const double *b0,
+           const double *b1, const double *b2, int ob, int k)
+{
+    int unsure = 0;
+    for (int e = 0; e < 6; e++) {
+        int r;
+        switch (e) {
+        case 0: r = outside_all(a0, a1, oa, b0, b1, b2, k); break;
+        case 1: r = outside_all(a1, a2, oa, b0, b1, b2, k); break;
+        case 2: r = outside_all(a2, a0, oa, b0, b1, b2, k); break;
+        case 3: r = outside_all(b0, b1, ob, a0, a1, a2, k); break;
+        case 4: r = outside_all(b1, b2, ob, a0, a1, a2, k); break;
+        default: r = outside_all(b2, b0, ob, a0, a1, a2, k); break;
+        }
+        if (r == 1) {
+            return 0;
+        }
+        if (r == UND) {
+            unsure = 1;
+        }
+    }
+    return unsure ? UND : 1;
+}
+
+static inline int
+transversal(int p, int q)
+{
+    return p * q <= 0 && (p != 0 || q != 0);
+}
+
+#define PT(f, i) (pos + 9 * (f) + 3 * (i))
+
+/* = self_intersections._narrow for one candidate pair: 1 counts, 0 not, UND */
+static int
+narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *pos, const double *planes,
+       const int8_t *axis, const int8_t *orient)
+{
+    const int64_t *ia = idx + 3 * fa, *ib = idx + 3 * fb;
+    int shared = 0, ja = -1, na = -1, jb = -1, nb = -1;
+    for (int i = 0; i < 3; i++) {
+        if (ia[i] == ib[0] || ia[i] == ib[1] || ia[i] == ib[2]) {
+            shared++;
+            ja = i;
+        }
+        else {
+            na = i;
+        }
+    }
+    for (int j = 0; j < 3; j++) {
+        if (ib[j] == ia[0] || ib[j] == ia[1] || ib[j] == ia[2]) {
+            jb = j;
+        }
+        else {
+            nb = j;
+        }
+    }
+    const double *ra = planes + 10 * fa, *rb = planes + 10 * fb;
+    int k = axis[fa];
+    if (shared == 3) {
+        return 1;
+    }
+    if (shared == 2) {
+        /* certificate: b3 not on a3's side of uw in a's projection (see _narrow_edge) */
+        const double *b3 = PT(fb, nb);
+        int o = o2(PT(fa, (na + 1) % 3), PT(fa, (na + 2) % 3), b3, k);
+        if (o != UND && o != orient[fa]) {
+            return 0;
+        }
+        int s = plane(ra, b3);
+        if (s != 0) {
+            return s == UND ? UND : 0;
+        }
+        if (o == UND) {
+            return UND;
+        }
+        return 1;
+    }
+    if (shared == 1) {
+        const double *v = PT(fa, ja), *a1 = PT(fa, (ja + 1) % 3), *a2 = PT(fa, (ja + 2) % 3);
+        const double *b1 = PT(fb, (jb + 1) % 3), *b2 = PT(fb, (jb + 2) % 3);
+        int sa1 = plane(rb, a1), sa2 = plane(rb, a2);
+        if (strict_same(sa1, sa2, sa1) == 1) {
+            return 0;
+        }
+        int sb1 = plane(ra, b1), sb2 = plane(ra, b2);
+        if (strict_same(sb1, sb2, sb1) == 1) {
+            return 0;
+        }
+        if (sa1 == UND || sa2 == UND || sb1 == UND || sb2 == UND) {
+            /* certificate: disjoint but for v in a's projection */
+            int ob = o2(v, b1, b2, k);
+            if (ob == UND) {
+                ob = 0;
+            }
+            if (seg_tri_2d(a1, a2, v, b1, b2, ob, k) == 0 &&
+                seg_tri_2d(b1, b2, v, a1, a2, orient[fa], k) == 0) {
+                return 0;
+            }
+            return UND;
+        }
+        if (sa1 == 0 && sa2 == 0) {
+            int ob = o2(v, b1, b2, k);
+            if (ob == UND) {
+                return UND;
+            }
+            int r = seg_tri_2d(a1, a2, v, b1, b2, ob, k);
+            if (r != 0) {
+                return r;
+            }
+            return seg_tri_2d(b1, b2, v, a1, a2, orient[fa], k);
+        }
+        int w2 = o3(a1, a2, b1, b2);
+        int r = weak_same(o3(a1, a2, v, b1), w2, o3(a1, a2, b2, v));
+        if (r != 0) {
+            return r;
+        }
+        return weak_same(o3(b1, b2, v, a1), w2, o3(b1, b2, a2, v));
+    }
+    /* no shared vertex */
+    int s0 = plane(ra, PT(fb, 0)), s1 = plane(ra, PT(fb, 1)), s2 = plane(ra, PT(fb, 2));
+    if (strict_same(s0, s1, s2) == 1) {
+        return 0;
+    }
+    int t0 = plane(rb, PT(fa, 0)), t1 = plane(rb, PT(fa, 1)), t2 = plane(rb, PT(fa, 2));
+    if (strict_same(t0, t1, t2) == 1) {
+        return 0;
+    }
+    if (s0 == UND || s1 == UND || s2 == UND || t0 == UND || t1 == UND || t2 == UND) {
+        /* certificate: disjoint in a's projection */
+        int ob = o2(PT(fb, 0), PT(fb, 1), PT(fb, 2), k);
+        if (ob == UND) {
+            ob = 0;
+        }
+        int r = tri_tri_2d(PT(fa, 0), PT(fa, 1), PT(fa, 2), orient[fa], PT(fb, 0), PT(fb, 1),
+                           PT(fb, 2), ob, k);
+        return r == 0 ? 0 : UND;
+    }
+    if (s0 == 0 && s1 == 0 && s2 == 0) {
+        int ob = o2(PT(fb, 0), PT(fb, 1), PT(fb, 2), k);
+        if (ob == UND) {
+            return UND;
+        }
+        return tri_tri_2d(PT(fa, 0), PT(fa, 1), PT(fa, 2), orient[fa], PT(fb, 0), PT(fb, 1),
+                          PT(fb, 2), ob, k);
+    }
+    int undecided = 0;
+    int ss[3] = {s0, s1, s2}, tt[3] = {t0, t1, t2};
+    for (int i = 0; i < 3; i++) {
+        if (transversal(ss[i], ss[(i + 1) % 3])) {
+            const double *bp = PT(fb, i), *bq = PT(fb, (i + 1) % 3);
+            int r = weak_same(o3(bp, bq, PT(fa, 0), PT(fa, 1)), o3(bp, bq, PT(fa, 1), PT(fa, 2)),
+                              o3(bp, bq, PT(fa, 2), PT(fa, 0)));
+            if (r == 1) {
+                return 1;
+            }
+            if (r == UND) {
+                undecided = 1;
+            }
+        }
+    }
+    for (int j = 0; j < 3; j++) {
+        if (transversal(tt[j], tt[(j + 1) % 3])) {
+            const double *ap = PT(fa, j), *aq = PT(fa, (j + 1) % 3);
+            int r = weak_same(o3(PT(fb, 0), PT(fb, 1), ap, aq), o3(PT(fb, 1), PT(fb, 2), ap, aq),
+                              o3(PT(fb, 2), PT(fb, 0), ap, aq));
+            if (r == 1) {
+                return 1;
+            }
+            if (r == UND) {
+                undecided = 1;
+            }
+        }
+    }
+    return undecided ? UND : 0;
+}
+
+/* a growable list of (a, b) int64 pairs */
+typedef struct {
+    int64_t *data;
+    int64_t n, cap;
+} pairs_t;
+
+static int
+push_pair(pairs_t *p, int64_t a, int64_t b)
+{
+    if (p->n == p->cap) {
+        int64_t cap = p->cap ? 2 * p->cap : 256;
+        int64_t *d = (int64_t *)realloc(p->data, (size_t)cap * 2 * sizeof(int64_t));
+        if (d == NULL) {
+            return 0;
+        }
+        p->data = d;
+        p->cap = cap;
+    }
+    p->data[2 * p->n] = a;
+    p->data[2 * p->n + 1] = b;
+    p->n++;
+    return 1;
+}
+
+static PyObject *
+pairs_bytes(pairs_t *p)
+{
+    return PyByteArray_FromStringAndSize((const char *)p->data, (Py_ssize_t)(p->n * 16));
+}
+
+/* ------------------------------------------------------------------------------ preparation */
+
+/* = _numba_self_intersections.face_filter over faces f0..f1-1 */
+static PyObject *
+si_face_filter(PyObject *self, PyObject *args)
+{
+    Py_buffer vt, vb, fb, box, ext, ax, ori;
+    Py_ssize_t f0, f1, nvt, nvb, nf;
+    int in_range = 1;
+    PyObject *result = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*y*nnw*w*w*w*", &vt, &vb, &fb, &f0, &f1, &box, &ext, &ax,
+                          &ori)) {
+        return NULL;
+    }
+    if (check_len(&vt, 8, 3, &nvt, "Vt") < 0 || check_len(&vb, 8, 3, &nvb, "Vb") < 0 ||
+        check_len(&fb, 8, 3, &nf, "F") < 0 || check_exact(&box, 48 * nf, "box") < 0 ||
+        check_exact(&ext, 8 * nf, "ext") < 0 || check_exact(&ax, nf, "axis") < 0 ||
+        check_exact(&ori, nf, "orient") < 0) {
+        goto done;
+    }
+    if (nvt != nvb || f0 < 0 || f1 > nf || f0 > f1) {
+        PyErr_SetString(PyExc_ValueError, "face_filter: inconsistent sizes");
+        goto done;
+    }
+    const double *Vt = (const double *)vt.buf, *Vb = (const double *)vb.buf;
+    const int64_t *F = (const int64_t *)fb.buf;
+    double *B = (double *)box.buf, *E = (double *)ext.buf;
+    int8_t *axis = (int8_t *)ax.buf, *orient = (int8_t *)ori.buf;
+    Py_BEGIN_ALLOW_THREADS
+    in_range = ids_in_range(F + 3 * f0, 3 * (f1 - f0), nvt);
+    for (Py_ssize_t f = f0; in_range && f < f1; f++) {
+        int64_t i0 = F[3 * f], i1 = F[3 * f + 1], i2 = F[3 * f + 2];
+        double e = 0.0;
+        for (int c = 0; c < 3; c++) {
+            double x0 = Vb[3 * i0 + c], x1 = Vb[3 * i1 + c], x2 = Vb[3 * i2 + c];
+            double lo = x0 < x1 ? x0 : x1, hi = x0 > x1 ? x0 : x1;
+            lo = lo < x2 ? lo : x2;
+            hi = hi > x2 ? hi : x2;
+            B[6 * f + c] = lo;
+            B[6 * f + 3 + c] = hi;
+            double d = hi - lo;
+            e = c ? (d > e ? d : e) : d;
+        }
+        E[f] = e;
+        axis[f] = 0;
+        orient[f] = 0;
+        if (i0 == i1 || i0 == i2 || i1 == i2) {
+            continue;
+        }
+        double bx = Vt[3 * i1] - Vt[3 * i0], by = Vt[3 * i1 + 1] - Vt[3 * i0 + 1],
+               bz = Vt[3 * i1 + 2] - Vt[3 * i0 + 2];
+        double cx = Vt[3 * i2] - Vt[3 * i0], cy = Vt[3 * i2 + 1] - Vt[3 * i0 + 1],
+               cz = Vt[3 * i2 + 2] - Vt[3 * i0 + 2];
+        axis[f] = 3;
+        if (!(in3(bx) & in3(by) & in3(bz) & in3(cx) & in3(cy) & in3(cz))) {
+            continue;
+        }
+        double p1 = by * cz, p2 = bz * cy, p3 = bz * cx, p4 = bx * cz, p5 = bx * cy, p6 = by * cx;
+        double ns[3] = {p1 - p2, p3 - p4, p5 - p6};
+        double perms[3] = {fabs(p1) + fabs(p2), fabs(p3) + fabs(p4), fabs(p5) + fabs(p6)};
+        double best = -1.0;
+        for (int a = 0; a < 3; a++) {
+            double n = ns[a], perm = perms[a];
+            if (n != 0.0 && (fabs(n) > O2_ERR * perm || perm == 0.0) && fabs(n) > best) {
+                best = fabs(n);
+                axis[f] = (int8_t)a;
+                orient[f] = n > 0.0 ? 1 : -1;
+            }
+        }
+    }
+    Py_END_ALLOW_THREADS
+    if (!in_range) {
+        out_of_range("face_filter");
+        goto done;
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    PyBuffer_Release(&vt);
+    PyBuffer_Release(&vb);
+    PyBuffer_Release(&fb);
+    PyBuffer_Release(&box);
+    PyBuffer_Release(&ext);
+    PyBuffer_Release(&ax);
+    PyBuffer_Release(&ori);
+    return result;
+}
+
+/* = box_stats: (faces with orient != 0, (low corner), (high corner)) of their boxes */
+static PyObject *
+si_box_stats(PyObject *self, PyObject *args)
+{
+    Py_buffer box, ori;
+    Py_ssize_t n;
+    PyObject *result = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*", &box, &ori)) {
+        return NULL;
+    }
+    if (check_len(&box, 8, 6, &n, "box") < 0 || check_exact(&ori, n, "orient") < 0) {
+        goto done;
+    }
+    const double *B = (const double *)box.buf;
+    const int8_t *orient = (const int8_t *)ori.buf;
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    int64_t count = 0;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t f = 0; f < n; f++) {
+        if (orient[f] == 0) {
+            continue;
+        }
+        count++;
+        for (int c = 0; c < 3; c++) {
+            double l = B[6 * f + c], h = B[6 * f + 3 + c];
+            lo[c] = l < lo[c] ? l : lo[c]; /* = min(lo, l) for finite boxes */
+            hi[c] = h > hi[c] ? h : hi[c];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    result = Py_BuildValue("L(ddd)(ddd)", (long long)count, lo[0], lo[1], lo[2], hi[0], hi[1],
+                           hi[2]);
+done:
+    PyBuffer_Release(&box);
+    PyBuffer_Release(&ori);
+    return result;
+}
+
+/* keys and vals reordered by keys (non-negative), stably: LSD radix sort in place (scratch
+ * of n each). 0 on no memory. */
+static int
+radix_sort(int64_t *keys, int64_t *vals, int64_t n)
+{
+    if (n == 0) {
+        return 1;
+    }
+    int64_t top = 0;
+    for (int64_t i = 0; i < n; i++) {
+        top = keys[i] > top ? keys[i] : top;
+    }
+    int bits = 0;
+    while (bits < 64 && (top >> bits) > 0) {
+        bits++;
+    }
+    if (bits == 0) {
+        return 1;
+    }
+    int passes = (bits + 10) / 11, digit = (bits + passes - 1) / passes;
+    int64_t size = (int64_t)1 << digit, mask = size - 1;
+    int64_t *k2 = (int64_t *)malloc((size_t)n * sizeof(int64_t));
+    int64_t *v2 = (int64_t *)malloc((size_t)n * sizeof(int64_t));
+    int64_t *count = (int64_t *)malloc((size_t)(size + 1) * sizeof(int64_t));
+    if (!k2 || !v2 || !count) {
+        free(k2);
+        free(v2);
+        free(count);
+        return 0;
+    }
+    int64_t *k1 = keys, *v1 = vals;
+    int shift = 0;
+    for (int p = 0; p < passes; p++) {
+        memset(count, 0, (size_t)(size + 1) * sizeof(int64_t));
+        for (int64_t i = 0; i < n; i++) {
+            count[((k1[i] >> shift) & mask) + 1]++;
+        }
+        for (int64_t d = 0; d < size; d++) {
+            count[d + 1] += count[d];
+        }
+        for (int64_t i = 0; i < n; i++) {
+            int64_t d = (k1[i] >> shift) & mask, t = count[d]++;
+            k2[t] = k1[i];
+            v2[t] = v1[i];
+        }
+        int64_t *tk = k1, *tv = v1;
+        k1 = k2;
+        v1 = v2;
+        k2 = tk;
+        v2 = tv;
+        shift += digit;
+    }
+    if (k1 != keys) {
+        memcpy(keys, k1, (size_t)n * sizeof(int64_t));
+        memcpy(vals, v1, (size_t)n * sizeof(int64_t));
+        k2 = k1;
+        v2 = v1;
+    }
+    free(k2);
+    free(v2);
+    free(count);
+    return 1;
+}
+
+/* = sort_pairs: (keys, vals) sorted by keys (non-negative int64), stably, as bytearrays */
+static PyObject *
+si_sort_pairs(PyObject *self, PyObject *args)
+{
+    Py_buffer kb, vb;
+    Py_ssize_t n, nv;
+    int ok = 1;
+    PyObject *result = NULL, *ok_ = NULL, *ov = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*", &kb, &vb)) {
+        return NULL;
+    }
+    if (check_len(&kb, 8, 1, &n, "keys") < 0 || check_len(&vb, 8, 1, &nv, "vals") < 0) {
+        goto done;
+    }
+    if (nv != n) {
+        PyErr_SetString(PyExc_ValueError, "sort_pairs: keys and vals differ in length");
+        goto done;
+    }
+    ok_ = PyByteArray_FromStringAndSize((const char *)kb.buf, kb.len);
+    ov = PyByteArray_FromStringAndSize((const char *)vb.buf, vb.len);
+    if (!ok_ || !ov) {
+        goto done;
+    }
+    int64_t *k = (int64_t *)PyByteArray_AS_STRING(ok_), *v = (int64_t *)PyByteArray_AS_STRING(ov);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (k[i] < 0) {
+            PyErr_SetString(PyExc_ValueError, "sort_pairs: negative key");
+            goto done;
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    ok = radix_sort(k, v, n);
+    Py_END_ALLOW_THREADS
+    if (!ok) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    result = PyTuple_Pack(2, ok_, ov);
+done:
+    Py_XDECREF(ok_);
+    Py_XDECREF(ov);
+    PyBuffer_Release(&kb);
+    PyBuffer_Release(&vb);
+    return result;
+}
+
+static inline int64_t
+cell_of(double x, double origin, double inv)
+{
+    return (int64_t)floor((x - origin) * inv);
+}
+
+/* = spatial_order: faces with orient != 0 in order of their box's low-corner cell */
+static PyObject *
+si_spatial_order(PyObject *self, PyObject *args)
+{
+    Py_buffer box, ori, org, dim;
+    double inv;
+    Py_ssize_t n;
+    int ok = 1;
+    PyObject *result = NULL;
+    int64_t *keys = NULL, *sel = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*y*dy*", &box, &ori, &org, &inv, &dim)) {
+        return NULL;
+    }
+    if (check_len(&box, 8, 6, &n, "box") < 0 || check_exact(&ori, n, "orient") < 0 ||
+        check_exact(&org, 24, "origin") < 0 || check_exact(&dim, 24, "dims") < 0) {
+        goto done;
+    }
+    const double *B = (const double *)box.buf, *O = (const double *)org.buf;
+    const int8_t *orient = (const int8_t *)ori.buf;
+    const int64_t *dims = (const int64_t *)dim.buf;
+    int64_t m = 0;
+    for (Py_ssize_t f = 0; f < n; f++) {
+        m += orient[f] != 0;
+    }
+    keys = (int64_t *)malloc((size_t)(m ? m : 1) * sizeof(int64_t));
+    result = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(m * 8));
+    if (keys == NULL || result == NULL) {
+        Py_CLEAR(result);
+        PyErr_NoMemory();
+        goto done;
+    }
+    sel = (int64_t *)PyByteArray_AS_STRING(result);
+    Py_BEGIN_ALLOW_THREADS
+    int64_t t = 0;
+    for (Py_ssize_t f = 0; f < n; f++) {
+        if (orient[f] != 0) {
+            int64_t ix = cell_of(B[6 * f], O[0], inv), iy = cell_of(B[6 * f + 1], O[1], inv),
+                    iz = cell_of(B[6 * f + 2], O[2], inv);
+            keys[t] = ix + dims[0] * (iy + dims[1] * iz);
+            sel[t] = f;
+            t++;
+        }
+    }
+    ok = radix_sort(keys, sel, m);
+    Py_END_ALLOW_THREADS
+    if (!ok) {
+        Py_CLEAR(result);
+        PyErr_NoMemory();
+    }
+done:
+    free(keys);
+    PyBuffer_Release(&box);
+    PyBuffer_Release(&ori);
+    PyBuffer_Release(&org);
+    PyBuffer_Release(&dim);
+    return result;
+}
+
+/* = gather_faces: rows t0..t1-1 of the prepared mesh */
+static PyObject *
+si_gather_faces(PyObject *self, PyObject *args)
+{
+    Py_buffer vt, fb, gb, boxb, extb, axb, orib, permb, idxb, posb, fboxb, plb, faxb, forib, grpb,
+        lvlb;
+    double cell;
+    Py_ssize_t t0, t1, nv, nf, nout, ng, nperm;
+    int in_range = 1;
+    PyObject *result = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*dnnw*w*w*w*w*w*w*w*", &vt, &fb, &gb, &boxb,
+                          &extb, &axb, &orib, &permb, &cell, &t0, &t1, &idxb, &posb, &fboxb,
+                          &plb, &faxb, &forib, &grpb, &lvlb)) {
+        return NULL;
+    }
+    if (check_len(&vt, 8, 3, &nv, "Vt") < 0 || check_len(&fb, 8, 3, &nf, "F") < 0 ||
+        check_len(&gb, 8, 1, &ng, "g") < 0 || check_exact(&boxb, 48 * nf, "box") < 0 ||
+        check_exact(&extb, 8 * nf, "ext") < 0 || check_exact(&axb, nf, "axis") < 0 ||
+        check_exact(&orib, nf, "orient") < 0 || check_len(&permb, 8, 1, &nperm, "perm") < 0 ||
+        check_len(&idxb, 8, 3, &nout, "idx") < 0 || check_exact(&posb, 72 * nout, "pos") < 0 ||
+        check_exact(&fboxb, 48 * nout, "fbox") < 0 ||
+        check_exact(&plb, 80 * nout, "planes") < 0 || check_exact(&faxb, nout, "fax") < 0 ||
+        check_exact(&forib, nout, "fori") < 0 || check_exact(&grpb, 8 * nout, "grp") < 0 ||
+        check_exact(&lvlb, 8 * nout, "lvl") < 0) {
+        goto done;
+    }
+    if (ng != nf || nperm != nout || t0 < 0 || t1 > nout || t0 > t1) {
+        PyErr_SetString(PyExc_ValueError, "gather_faces: inconsistent sizes");
+        goto done;
+    }
+    const double *Vt = (const double *)vt.buf, *box = (const double *)boxb.buf,
+                 *ext = (const double *)extb.buf;
+    const int64_t *F = (const int64_t *)fb.buf, *g = (const int64_t *)gb.buf,
+                  *perm = (const int64_t *)permb.buf;
+    const int8_t *axis = (const int8_t *)axb.buf, *orient = (const int8_t *)orib.buf;
+    int64_t *idx = (int64_t *)idxb.buf, *grp = (int64_t *)grpb.buf, *lvl = (int64_t *)lvlb.buf;
+    double *pos = (double *)posb.buf, *fbox = (double *)fboxb.buf, *planes = (double *)plb.buf;
+    int8_t *fax = (int8_t *)faxb.buf, *fori = (int8_t *)forib.buf;
+    Py_BEGIN_ALLOW_THREADS
+    in_range = ids_in_range(perm + t0, t1 - t0, nf);
+    for (Py_ssize_t t = t0; in_range && t < t1; t++) {
+        int64_t f = perm[t];
+        for (int i = 0; i < 3; i++) {
+            int64_t v = F[3 * f + i];
+            if (v < 0 || v >= nv) {
+                in_range = 0;
+                break;
+            }
+            idx[3 * t + i] = v;
+            for (int c = 0; c < 3; c++) {
+                pos[9 * t + 3 * i + c] = Vt[3 * v + c];
+            }
+        }
+        if (!in_range) {
+            break;
+        }
+        for (int c = 0; c < 6; c++) {
+            fbox[6 * t + c] = box[6 * f + c];
+        }
+        const double *P = pos + 9 * t;
+        double bx = P[3] - P[0], by = P[4] - P[1], bz = P[5] - P[2];
+        double cx = P[6] - P[0], cy = P[7] - P[1], cz = P[8] - P[2];
+        double p1 = by * cz, p2 = bz * cy, p3 = bz * cx, p4 = bx * cz, p5 = bx * cy, p6 = by * cx;
+        double *r = planes + 10 * t;
+        r[0] = P[0];
+        r[1] = P[1];
+        r[2] = P[2];
+        r[3] = p1 - p2;
+        r[4] = p3 - p4;
+        r[5] = p5 - p6;
+        r[6] = fabs(p1) + fabs(p2);
+        r[7] = fabs(p3) + fabs(p4);
+        r[8] = fabs(p5) + fabs(p6);
+        r[9] = (in3(bx) & in3(by) & in3(bz) & in3(cx) & in3(cy) & in3(cz)) ? 1.0 : 0.0;
+        fax[t] = axis[f];
+        fori[t] = orient[f];
+        grp[t] = g[f];
+        double q = ext[f] / cell;
+        lvl[t] = q > 1.0 ? (int64_t)ceil(log2(q)) : 0;
+    }
+    Py_END_ALLOW_THREADS
+    if (!in_range) {
+        out_of_range("gather_faces");
+        goto done;
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    PyBuffer_Release(&vt);
+    PyBuffer_Release(&fb);
+    PyBuffer_Release(&gb);
+    PyBuffer_Release(&boxb);
+    PyBuffer_Release(&extb);
+    PyBuffer_Release(&axb);
+    PyBuffer_Release(&orib);
+    PyBuffer_Release(&permb);
+    PyBuffer_Release(&idxb);
+    PyBuffer_Release(&posb);
+    PyBuffer_Release(&fboxb);
+    PyBuffer_Release(&plb);
+    PyBuffer_Release(&faxb);
+    PyBuffer_Release(&forib);
+    PyBuffer_Release(&grpb);
+    PyBuffer_Release(&lvlb);
+    return result;
+}
+
+/* ------------------------------------------------------------------------------ broad phase */
+
+typedef struct {
+    const double *box;
+    const int64_t *level;
+    int64_t n, lv;
+    double origin[3], inv;
+    int64_t dims[3];
+} grid_t;
+
+static int
+parse_grid(grid_t *g, Py_buffer *box, Py_buffer *level, Py_ssize_t lv, Py_buffer *org, double inv,
+           Py_buffer *dim)
+{
+    Py_ssize_t n;
+    if (check_len(box, 8, 6, &n, "box") < 0 || check_exact(level, 8 * n, "level") < 0 ||
+        check_exact(org, 24, "origin") < 0 || check_exact(dim, 24, "dims") < 0) {
+        return -1;
+    }
+    g->box = (const double *)box->buf;
+    g->level = (const int64_t *)level->buf;
+    g->n = n;
+    g->lv = lv;
+    memcpy(g->origin, org->buf, 24);
+    memcpy(g->dims, dim->buf, 24);
+    g->inv = inv;
+    return 0;
+}
+
+static inline void
+cells(const grid_t *g, int64_t f, int64_t c[6])
+{
+    const double *b = g->box + 6 * f;
+    for (int k = 0; k < 3; k++) {
+        c[k] = cell_of(b[k], g->origin[k], g->inv);
+        c[3 + k] = cell_of(b[3 + k], g->origin[k], g->inv);
+    }
+}
+
+/* = level_entries: the grid of level lv by a radix sort of its entries. Returns (starts,
+ * face, corner, native) as bytearrays. */
+static PyObject *
+si_level_entries(PyObject *self, PyObject *args)
+{
+    Py_buffer box, level, org, dim;
+    Py_ssize_t lv;
+    double inv;
+    grid_t g;
+    int ok = 1;
+    PyObject *result = NULL, *o_starts = NULL, *o_face = NULL, *o_corner = NULL,
+             *o_native = NULL;
+    int64_t *keys = NULL, *vals = NULL, *starts = NULL, *face = NULL;
+    uint8_t *corner = NULL, *native = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*ny*dy*", &box, &level, &lv, &org, &inv, &dim)) {
+        return NULL;
+    }
+    if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0) {
+        goto done;
+    }
+    int64_t total = 0;
+    Py_BEGIN_ALLOW_THREADS
+    for (int64_t f = 0; f < g.n; f++) {
+        if (g.level[f] <= g.lv) {
+            int64_t c[6];
+            cells(&g, f, c);
+            total += (c[3] - c[0] + 1) * (c[4] - c[1] + 1) * (c[5] - c[2] + 1);
+        }
+    }
+    keys = (int64_t *)malloc((size_t)(total ? total : 1) * sizeof(int64_t));
+    vals = (int64_t *)malloc((size_t)(total ? total : 1) * sizeof(int64_t));
+    ok = keys != NULL && vals != NULL;
+    int64_t m = 0;
+    for (int64_t f = 0; ok && f < g.n; f++) {
+        if (g.level[f] > g.lv) {
+            continue;
+        }
+        int64_t finer = g.level[f] < g.lv, c[6];
+        cells(&g, f, c);
+        for (int64_t iz = c[2]; iz <= c[5]; iz++) {
+            int bz = iz == c[2] ? 4 : 0;
+            for (int64_t iy = c[1]; iy <= c[4]; iy++) {
+                int by = iy == c[1] ? 2 : 0;
+                for (int64_t ix = c[0]; ix <= c[3]; ix++) {
+                    int bx = ix == c[0] ? 1 : 0;
+                    keys[m] = 2 * (ix + g.dims[0] * (iy + g.dims[1] * iz)) + finer;
+                    vals[m] = 8 * f + (bx | by | bz);
+                    m++;
+                }
+            }
+        }
+    }
+    if (ok) {
+        ok = radix_sort(keys, vals, total);
+    }
+    Py_END_ALLOW_THREADS
+    if (!ok) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    /* keep the buckets holding a native entry (sorted first); sizes: at most total */
+    int64_t nb = 0, k = 0;
+    for (int64_t i = 0; i < total;) {
+        int64_t cell = keys[i] >> 1, j = i;
+        while (j < total && (keys[j] >> 1) == cell) {
+            j++;
+        }
+        if ((keys[i] & 1) == 0) {
+            nb++;
+            k += j - i;
+        }
+        i = j;
+    }
+    o_starts = new_buffer((nb + 1) * 8, (void **)&starts);
+    o_face = new_buffer(k * 8, (void **)&face);
+    o_corner = new_buffer(k, (void **)&corner);
+    o_native = new_buffer(k, (void **)&native);
+    if (!o_starts || !o_face || !o_corner || !o_native) {
+        goto done;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    int64_t b = 0, w = 0;
+    for (int64_t i = 0; i < total;) {
+        int64_t cell = keys[i] >> 1, j = i;
+        while (j < total && (keys[j] >> 1) == cell) {
+            j++;
+        }
+        if ((keys[i] & 1) == 0) {
+            starts[b++] = w;
+            for (int64_t t = i; t < j; t++) {
+                face[w] = vals[t] >> 3;
+                corner[w] = (uint8_t)(vals[t] & 7);
+                native[w] = (keys[t] & 1) == 0;
+                w++;
+            }
+        }
+        i = j;
+    }
+    starts[b] = w;
+    Py_END_ALLOW_THREADS
+    result = PyTuple_Pack(4, o_starts, o_face, o_corner, o_native);
+done:
+    Py_XDECREF(o_starts);
+    Py_XDECREF(o_face);
+    Py_XDECREF(o_corner);
+    Py_XDECREF(o_native);
+    free(keys);
+    free(vals);
+    PyBuffer_Release(&box);
+    PyBuffer_Release(&level);
+    PyBuffer_Release(&org);
+    PyBuffer_Release(&dim);
+    return result;
+}
+
+/* = level_entries_dense: by a counting sort over all the cells of the level (`cnt` int32 and
+ * `mark` uint8: zeroed, one per cell). Returns (starts, face, corner, native, ok). */
+static PyObject *
+si_level_entries_dense(PyObject *self, PyObject *args)
+{
+    Py_buffer box, level, org, dim, cntb, markb;
+    Py_ssize_t lv, n_cells, n_mark;
+    double inv;
+    grid_t g;
+    PyObject *result = NULL, *o_starts = NULL, *o_face = NULL, *o_corner = NULL,
+             *o_native = NULL;
+    int64_t *starts = NULL, *face = NULL;
+    uint8_t *corner = NULL, *native = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*ny*dy*w*w*", &box, &level, &lv, &org, &inv, &dim, &cntb,
+                          &markb)) {
+        return NULL;
+    }
+    if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0 ||
+        check_len(&cntb, 4, 1, &n_cells, "cnt") < 0 ||
+        check_len(&markb, 1, 1, &n_mark, "mark") < 0) {
+        goto done;
+    }
+    if (n_mark != n_cells || g.dims[0] * g.dims[1] * g.dims[2] > n_cells) {
+        PyErr_SetString(PyExc_ValueError, "level_entries_dense: fewer cells than the grid's");
+        goto done;
+    }
+    int32_t *cnt = (int32_t *)cntb.buf;
+    uint8_t *mark = (uint8_t *)markb.buf;
+    int64_t total = 0, n_buckets = 0;
+    int fits = 1;
+    Py_BEGIN_ALLOW_THREADS
+    for (int finer = 0; finer < 2 && fits; finer++) {
+        for (int64_t f = 0; f < g.n; f++) {
+            if (finer == 0 ? g.level[f] != g.lv : g.level[f] >= g.lv) {
+                continue;
+            }
+            int64_t c[6];
+            cells(&g, f, c);
+            for (int64_t iz = c[2]; iz <= c[5]; iz++) {
+                for (int64_t iy = c[1]; iy <= c[4]; iy++) {
+                    for (int64_t ix = c[0]; ix <= c[3]; ix++) {
+                        int64_t key = ix + g.dims[0] * (iy + g.dims[1] * iz);
+                        if (finer == 0) {
+                            mark[key] = 1;
+                        }
+                        else if (mark[key] == 0) {
+                            continue;
+                        }
+                        cnt[key]++;
+                        total++;
+                    }
+                }
+            }
+            if (total >= ((int64_t)1 << 31) - 1) {
+                fits = 0;
+                break;
+            }
+        }
+    }
+    if (fits) {
+        for (Py_ssize_t c = 0; c < n_cells; c++) {
+            n_buckets += cnt[c] > 0;
+        }
+    }
+    Py_END_ALLOW_THREADS
+    if (!fits) {
+        PyObject *e8 = PyByteArray_FromStringAndSize(NULL, 0);
+        if (e8 != NULL) {
+            result = Py_BuildValue("OOOOO", e8, e8, e8, e8, Py_False);
+            Py_DECREF(e8);
+        }
+        goto done;
+    }
+    o_starts = new_buffer((n_buckets + 1) * 8, (void **)&starts);
+    o_face = new_buffer(total * 8, (void **)&face);
+    o_corner = new_buffer(total, (void **)&corner);
+    o_native = new_buffer(total, (void **)&native);
+    if (!o_starts || !o_face || !o_corner || !o_native) {
+        goto done;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    int64_t b = 0, run = 0;
+    for (Py_ssize_t c = 0; c < n_cells; c++) {
+        int32_t k = cnt[c];
+        if (k > 0) {
+            starts[b++] = run;
+            cnt[c] = (int32_t)run;
+            run += k;
+        }
+    }
+    starts[n_buckets] = run;
+    for (int finer = 0; finer < 2; finer++) {
+        for (int64_t f = 0; f < g.n; f++) {
+            if (finer == 0 ? g.level[f] != g.lv : g.level[f] >= g.lv) {
+                continue;
+            }
+            int64_t c[6];
+            cells(&g, f, c);
+            for (int64_t iz = c[2]; iz <= c[5]; iz++) {
+                int bz = iz == c[2] ? 4 : 0;
+                for (int64_t iy = c[1]; iy <= c[4]; iy++) {
+                    int by = iy == c[1] ? 2 : 0;
+                    for (int64_t ix = c[0]; ix <= c[3]; ix++) {
+                        int64_t key = ix + g.dims[0] * (iy + g.dims[1] * iz);
+                        if (finer == 1 && mark[key] == 0) {
+                            continue;
+                        }
+                        int32_t t = cnt[key]++;
+                        face[t] = f;
+                        corner[t] = (uint8_t)((ix == c[0] ? 1 : 0) | by | bz);
+                        native[t] = finer == 0;
+                    }
+                }
+            }
+        }
+    }
+    Py_END_ALLOW_THREADS
+    result = Py_BuildValue("OOOOO", o_starts, o_face, o_corner, o_native, Py_True);
+done:
+    Py_XDECREF(o_starts);
+    Py_XDECREF(o_face);
+    Py_XDECREF(o_corner);
+    Py_XDECREF(o_native);
+    PyBuffer_Release(&box);
+    PyBuffer_Release(&level);
+    PyBuffer_Release(&org);
+    PyBuffer_Release(&dim);
+    PyBuffer_Release(&cntb);
+    PyBuffer_Release(&markb);
+    return result;
+}
+
+/* = level_pairs: the pairs of buckets b0..b1-1 of one level, (hits, undecided) as bytearrays
+ * of (n, 2) int64 face ids; candidate pairs are never stored. */
+static PyObject *
+si_level_pairs(PyObject *self, PyObject *args)
+{
+    Py_buffer stb, fcb, cob, nab, boxb, grpb, idxb, posb, plb, axb, orb;
+    Py_ssize_t b0, b1, n_starts, n_ent, nf;
+    PyObject *result = NULL, *o_hits = NULL, *o_und = NULL;
+    int ok = 1, in_range = 1;
+    pairs_t hits = {NULL, 0, 0}, und = {NULL, 0, 0};
+    double *lb = NULL;
+    int64_t *lf = NULL, *lg = NULL;
+    uint8_t *lc = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*y*y*y*nn", &stb, &fcb, &cob, &nab, &boxb, &grpb,
+                          &idxb, &posb, &plb, &axb, &orb, &b0, &b1)) {
+        return NULL;
+    }
+    if (check_len(&stb, 8, 1, &n_starts, "starts") < 0 || check_len(&fcb, 8, 1, &n_ent, "face") < 0 ||
+        check_exact(&cob, n_ent, "corner") < 0 || check_exact(&nab, n_ent, "native") < 0 ||
+        check_len(&boxb, 8, 6, &nf, "box") < 0 || check_exact(&grpb, 8 * nf, "grp") < 0 ||
+        check_exact(&idxb, 24 * nf, "idx") < 0 || check_exact(&posb, 72 * nf, "pos") < 0 ||
+        check_exact(&plb, 80 * nf, "planes") < 0 || check_exact(&axb, nf, "axis") < 0 ||
+        check_exact(&orb, nf, "orient") < 0) {
+        goto done;
+    }
+    if (b0 < 0 || b1 > n_starts - 1 || b0 > b1) {
+        PyErr_SetString(PyExc_ValueError, "level_pairs: bucket range out of bounds");
+        goto done;
+    }
+    const int64_t *starts = (const int64_t *)stb.buf, *face = (const int64_t *)fcb.buf,
+                  *grp = (const int64_t *)grpb.buf, *idx = (const int64_t *)idxb.buf;
+    const uint8_t *corner = (const uint8_t *)cob.buf, *native = (const uint8_t *)nab.buf;
+    const double *box = (const double *)boxb.buf, *pos = (const double *)posb.buf,
+                 *planes = (const double *)plb.buf;
+    const int8_t *axis = (const int8_t *)axb.buf, *orient = (const int8_t *)orb.buf;
+    Py_BEGIN_ALLOW_THREADS
+    int64_t big = 0;
+    for (Py_ssize_t bk = b0; bk < b1; bk++) {
+        int64_t s = starts[bk], e = starts[bk + 1];
+        if (s < 0 || e < s || e > n_ent) {
+            in_range = 0;
+            break;
+        }
+        big = e - s > big ? e - s : big;
+    }
+    if (in_range) {
+        in_range = ids_in_range(face + starts[b0], starts[b1] - starts[b0], nf);
+    }
+    if (in_range) {
+        lb = (double *)malloc((size_t)(big ? big : 1) * 6 * sizeof(double));
+        lf = (int64_t *)malloc((size_t)(big ? big : 1) * sizeof(int64_t));
+        lg = (int64_t *)malloc((size_t)(big ? big : 1) * sizeof(int64_t));
+        lc = (uint8_t *)malloc((size_t)(big ? big : 1));
+        ok = lb && lf && lg && lc;
+    }
+    for (Py_ssize_t bk = b0; in_range && ok && bk < b1; bk++) {
+        int64_t s = starts[bk], m = starts[bk + 1] - s;
+        for (int64_t t = 0; t < m; t++) {
+            int64_t f = face[s + t];
+            lf[t] = f;
+            lg[t] = grp[f];
+            lc[t] = corner[s + t];
+            memcpy(lb + 6 * t, box + 6 * f, 6 * sizeof(double));
+        }
+        for (int64_t i = 0; i < m && ok; i++) {
+            if (!native[s + i]) {
+                break;
+            }
+            uint8_t ci = lc[i];
+            int64_t gi = lg[i];
+            const double *bi = lb + 6 * i;
+            for (int64_t j = i + 1; j < m; j++) {
+                if ((ci | lc[j]) != 7 || gi == lg[j]) {
+                    continue;
+                }
+                const double *bj = lb + 6 * j;
+                if (bi[0] > bj[3] || bj[0] > bi[3] || bi[1] > bj[4] || bj[1] > bi[4] ||
+                    bi[2] > bj[5] || bj[2] > bi[5]) {
+                    continue;
+                }
+                int64_t fa = lf[i], fb = lf[j];
+                int r = narrow(fa, fb, idx, pos, planes, axis, orient);
+                if (r == 1) {
+                    ok = push_pair(&hits, fa, fb);
+                }
+                else if (r == UND) {
+                    ok = push_pair(&und, fa, fb);
+                }
+                if (!ok) {
+                    break;
+                }
+            }
+        }
+    }
+    Py_END_ALLOW_THREADS
+    if (!in_range) {
+        out_of_range("level_pairs");
+        goto done;
+    }
+    if (!ok) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    o_hits = pairs_bytes(&hits);
+    o_und = pairs_bytes(&und);
+    if (o_hits && o_und) {
+        result = PyTuple_Pack(2, o_hits, o_und);
+    }
+done:
+    Py_XDECREF(o_hits);
+    Py_XDECREF(o_und);
+    free(hits.data);
+    free(und.data);
+    free(lb);
+    free(lf);
+    free(lg);
+    free(lc);
+    PyBuffer_Release(&stb);
+    PyBuffer_Release(&fcb);
+    PyBuffer_Release(&cob);
+    PyBuffer_Release(&nab);
+    PyBuffer_Release(&boxb);
+    PyBuffer_Release(&grpb);
+    PyBuffer_Release(&idxb);
+    PyBuffer_Release(&posb);
+    PyBuffer_Release(&plb);
+    PyBuffer_Release(&axb);
+    PyBuffer_Release(&orb);
+    return result;
+}
+
 /* ------------------------------------------------------------------------------ module */
 
 static PyMethodDef methods[] = {
@@ -911,6 +2103,24 @@ static PyMethodDef methods[] = {
     {"corner_fans", corner_fans, METH_VARARGS,
      "corner_fans(faces (F,3) i64, n_vertices) -> (fan of corner i32 bytes, count, fan vertex"
      " i64 bytes)"},
+    {"si_face_filter", si_face_filter, METH_VARARGS,
+     "= _numba_self_intersections.face_filter(Vt, Vb, F, f0, f1, box, ext, axis, orient)"},
+    {"si_box_stats", si_box_stats, METH_VARARGS,
+     "= box_stats(box, orient) -> (n, (lo xyz), (hi xyz))"},
+    {"si_sort_pairs", si_sort_pairs, METH_VARARGS,
+     "= sort_pairs(keys, vals) -> (keys, vals) int64 bytes, stably by key"},
+    {"si_spatial_order", si_spatial_order, METH_VARARGS,
+     "= spatial_order(box, orient, origin, inv, dims) -> int64 bytes"},
+    {"si_gather_faces", si_gather_faces, METH_VARARGS,
+     "= gather_faces(Vt, F, g, box, ext, axis, orient, perm, cell, t0, t1, idx, pos, fbox,"
+     " planes, fax, fori, grp, lvl)"},
+    {"si_level_entries", si_level_entries, METH_VARARGS,
+     "= level_entries(box, level, lv, origin, inv, dims) -> 4 bytearrays"},
+    {"si_level_entries_dense", si_level_entries_dense, METH_VARARGS,
+     "= level_entries_dense(box, level, lv, origin, inv, dims, cnt, mark) -> 4 bytearrays, ok"},
+    {"si_level_pairs", si_level_pairs, METH_VARARGS,
+     "= level_pairs(starts, face, corner, native, box, grp, idx, pos, planes, axis, orient,"
+     " b0, b1) -> (hits, undecided) int64 bytes"},
     {NULL, NULL, 0, NULL},
 };
 
@@ -922,5 +2132,16 @@ static struct PyModuleDef module = {
 PyMODINIT_FUNC
 PyInit__ckernels(void)
 {
-    return PyModule_Create(&module);
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL) {
+        return NULL;
+    }
+    /* the filters' constants, for self_intersections to check against predicates.py */
+    PyObject *c = Py_BuildValue("dddddd", O3_ERR, O2_ERR, O3_LO, O3_HI, O2_LO, O2_HI);
+    if (c == NULL || PyModule_AddObject(m, "SI_CONSTANTS", c) < 0) {
+        Py_XDECREF(c);
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
 }

@@ -301,7 +301,7 @@ def _prepare(V: FloatArray, F: IntArray, g: IntArray) -> _Mesh | None:
     )
 
 
-def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: ModuleType) -> _Mesh | None:
+def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> _Mesh | None:
     """= `_prepare` through the compiled kernels, the faces renumbered in spatial order (the
     same faces, hence the same answers; the group ids map the pairs back).
 
@@ -851,21 +851,28 @@ _kernel_tried = False
 
 
 def _want_kernels(n_faces: int, use_kernels: bool | None) -> bool:
-    """The numba path for big meshes, or for any mesh once the kernels are loaded (they are
-    then ~10× faster than the numpy path even on 1k triangles); MESHCHECK_KERNELS=numpy or
-    =numba forces a path, as for the other kernels."""
+    """The compiled path: the C kernels for any mesh (they import in a millisecond and are
+    ~10× faster than the numpy path even on 1k triangles), else numba's for big meshes or
+    for any mesh once loaded; MESHCHECK_KERNELS=numpy, =c or =numba forces a path, as for
+    the other kernels (=c without the C build: the numpy path)."""
     if use_kernels is not None:
         return use_kernels
     setting = os.environ.get("MESHCHECK_KERNELS", "auto")
-    if setting in ("numpy", "numba"):
-        return setting == "numba"
+    if setting in ("numpy", "numba", "c"):
+        return setting != "numpy"
+    if _c_kernels() is not None:
+        return True
     return n_faces >= KERNEL_MIN_FACES or _kernel_module is not None
 
 
 def kernels_cached() -> bool:
-    """Whether numba's cache already holds the compiled kernels (a fresh install has none:
-    the first load compiles for ~15 s, which only a big batch or a big mesh repays)."""
+    """Whether the compiled kernels load without compiling: the C build, or numba's cache
+    already holding them (a fresh install has none: the first load compiles for ~15 s,
+    which only a big batch or a big mesh repays)."""
     import glob
+
+    if os.environ.get("MESHCHECK_KERNELS") != "numba" and _c_kernels() is not None:
+        return True
 
     folder = os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__")
     return bool(glob.glob(os.path.join(folder, "_numba_self_intersections.*.nbi")))
@@ -887,9 +894,15 @@ def preload() -> bool:
     return True
 
 
-def _kernels() -> ModuleType | None:
-    """The compiled kernels, or None when numba does not import (loaded once, lazily)."""
+def _kernels() -> Any:
+    """The compiled kernels: C (unless MESHCHECK_KERNELS=numba), else numba's (unless =c),
+    or None when neither imports (numba's loaded once, lazily)."""
     global _kernel_module, _kernel_tried
+    setting = os.environ.get("MESHCHECK_KERNELS", "auto")
+    if setting != "numba":
+        c = _c_kernels()
+        if c is not None or setting == "c":
+            return c
     if not _kernel_tried:
         _kernel_tried = True
         try:
@@ -899,6 +912,84 @@ def _kernels() -> ModuleType | None:
         except Exception:  # numba missing or unable to compile here: numpy path
             _kernel_module = None
     return _kernel_module
+
+
+_c_module: Any = None
+_c_tried = False
+
+
+def _c_kernels() -> Any:
+    """The C kernels (meshcheck/core/_ckernels.c) behind numba's signatures, or None when the
+    extension was not built or its filter constants are not predicates.py's."""
+    global _c_module, _c_tried
+    if _c_tried:
+        return _c_module
+    _c_tried = True
+    import importlib
+
+    try:
+        c = importlib.import_module("meshcheck.core._ckernels")
+    except ImportError:  # no compiler at install time: numba or numpy
+        return None
+    constants = (pr.O3_ERR, pr.O2_ERR, pr.O3_LO, pr.O3_HI, pr.O2_LO, pr.O2_HI)
+    if tuple(c.SI_CONSTANTS) != constants:
+        return None
+    _c_module = _c_adapter(c)
+    return _c_module
+
+
+def _c_adapter(c: ModuleType) -> Any:
+    from types import SimpleNamespace
+
+    def entries(raw: tuple[Any, ...]) -> tuple[Any, ...]:
+        starts, face, corner, native = raw[:4]
+        return (
+            np.frombuffer(starts, dtype=np.int64),
+            np.frombuffer(face, dtype=np.int64),
+            np.frombuffer(corner, dtype=np.uint8),
+            np.frombuffer(native, dtype=np.bool_),
+        )
+
+    def box_stats(box: FloatArray, orient: NDArray[np.int8]) -> tuple[int, FloatArray, FloatArray]:
+        n, lo, hi = c.si_box_stats(box, orient)
+        return n, np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
+
+    def spatial_order(box: FloatArray, orient: Any, origin: Any, inv: float, dims: Any) -> Any:
+        return np.frombuffer(c.si_spatial_order(box, orient, origin, float(inv), dims), np.int64)
+
+    def sort_pairs(keys: IntArray, vals: IntArray) -> tuple[IntArray, IntArray]:
+        k, v = c.si_sort_pairs(np.ascontiguousarray(keys, np.int64), np.ascontiguousarray(vals))
+        return np.frombuffer(k, dtype=np.int64), np.frombuffer(v, dtype=np.int64)
+
+    def gather_faces(*args: Any) -> None:
+        c.si_gather_faces(*args[:8], float(args[8]), *args[9:])
+
+    def level_entries(box: Any, level: Any, lv: int, origin: Any, inv: float, dims: Any) -> Any:
+        return entries(c.si_level_entries(box, level, int(lv), origin, float(inv), dims))
+
+    def level_entries_dense(
+        box: Any, level: Any, lv: int, origin: Any, inv: float, dims: Any, cnt: Any, mark: Any
+    ) -> Any:
+        raw = c.si_level_entries_dense(box, level, int(lv), origin, float(inv), dims, cnt, mark)
+        return (*entries(raw), raw[4])
+
+    def level_pairs(*args: Any) -> tuple[IntArray, IntArray]:
+        hits, undecided = c.si_level_pairs(*args)
+        return (
+            np.frombuffer(hits, dtype=np.int64).reshape(-1, 2),
+            np.frombuffer(undecided, dtype=np.int64).reshape(-1, 2),
+        )
+
+    return SimpleNamespace(
+        face_filter=c.si_face_filter,
+        box_stats=box_stats,
+        sort_pairs=sort_pairs,
+        spatial_order=spatial_order,
+        gather_faces=gather_faces,
+        level_entries=level_entries,
+        level_entries_dense=level_entries_dense,
+        level_pairs=level_pairs,
+    )
 
 
 #: grid entries of a level from which its pairs are searched on several threads
@@ -928,7 +1019,7 @@ def _in_ranges(n: int, fn: Any) -> None:
         list(pool.map(lambda k: fn(cuts[k], cuts[k + 1]), range(workers)))
 
 
-def _kernel_entries(kernels: ModuleType, mesh: _Mesh, level: int) -> tuple[Any, ...]:
+def _kernel_entries(kernels: Any, mesh: _Mesh, level: int) -> tuple[Any, ...]:
     """(starts, face, corner, native) of one level with exact cell numbers (compiled)."""
     inv, dims, _ = _grid(mesh, level)
     grid = (mesh.box, mesh.level, level, mesh.origin, inv, np.array(dims, dtype=np.int64))
@@ -944,7 +1035,7 @@ def _kernel_entries(kernels: ModuleType, mesh: _Mesh, level: int) -> tuple[Any, 
     return starts, face, corner, native
 
 
-def _kernel_pairs(kernels: ModuleType, mesh: _Mesh, grid: tuple[Any, ...]) -> list[IntArray]:
+def _kernel_pairs(kernels: Any, mesh: _Mesh, grid: tuple[Any, ...]) -> list[IntArray]:
     """Pairs of one level through the compiled broad + narrow phase; the pairs it cannot
     decide with the filters alone go through the exact numpy narrow phase."""
     starts, face, corner, native = grid

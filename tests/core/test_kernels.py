@@ -122,6 +122,43 @@ def test_face_measures_are_identical(monkeypatch, compiled_path) -> None:
             assert x == y, field.name
 
 
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(damaged_surface())
+def test_self_intersections_are_identical(monkeypatch, compiled_path, surface) -> None:
+    """The exact pair lists of the compiled broad + narrow phases equal the numpy path's, on
+    damaged surfaces crumpled so that faces cross, touch and lie coplanar."""
+    from meshcheck.core.self_intersections import self_intersecting_pairs
+
+    verts, faces = surface
+    rng = np.random.default_rng(len(faces))
+    bent = np.round(verts * 4 + rng.integers(-2, 3, size=verts.shape), 0) / 4  # ties, coplanars
+    plain, compiled = _both(
+        monkeypatch, compiled_path, lambda: self_intersecting_pairs(bent, faces)
+    )
+    np.testing.assert_array_equal(plain, compiled)
+
+
+def test_self_intersections_of_a_soup_are_identical(monkeypatch, compiled_path) -> None:
+    """Random small triangles on an integer grid (many exact ties) and a few big ones across
+    them: several grid levels, shared vertices, coplanar overlaps, undecided filters."""
+    from meshcheck.core.self_intersections import self_intersecting_pairs
+
+    rng = np.random.default_rng(11)
+    corners = rng.integers(0, 12, size=(1500, 3)).astype(np.float64)
+    small = corners[:, None, :] + rng.integers(-1, 2, size=(1500, 3, 3))
+    big = rng.integers(0, 12, size=(6, 3, 3)).astype(np.float64)
+    tris = np.concatenate([small, big]).reshape(-1, 3)
+    verts, faces = np.unique(tris, axis=0, return_inverse=True)
+    faces = faces.reshape(-1, 3)
+    plain, compiled = _both(
+        monkeypatch, compiled_path, lambda: self_intersecting_pairs(verts, faces)
+    )
+    assert len(plain) > 100
+    np.testing.assert_array_equal(plain, compiled)
+
+
 def test_every_fixture_report_is_identical(monkeypatch, compiled_path) -> None:
 
     fixtures = sorted(p for p in FIXTURES.iterdir() if p.is_file())
