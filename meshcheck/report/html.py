@@ -432,7 +432,7 @@ def _file_section(part: _FilePart, threshold: Any, selected: int, home: int | No
     hidden = "" if part.index == selected else " hidden"
     payload_id = f"mc-payload-{part.index}" if part.data is not None else ""
     out = [
-        f'<section class="file" id="file-{part.index}" data-file="{part.index}" '
+        f'<section class="file" id="mc-file-{part.index}" data-file="{part.index}" '
         f'data-payload="{payload_id}"{hidden}>',
         f'<h2 class="file-name">{esc(report.path)}</h2>',
         f'<p class="verdict"><span class="badge {state}">{esc(word)}</span> '

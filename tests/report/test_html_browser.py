@@ -319,7 +319,7 @@ def test_folder_page_shows_the_file_the_link_names(tmp_path: Path) -> None:
     attrs = dump_dom(page, tmp_path, fragment="#file-2")
     assert attrs.get("data-meshcheck-viewer") == "ready"
     dom = attrs["_dom"]
-    section = re.search(r'<section class="file" id="file-2"[^>]*>', dom)
+    section = re.search(r'<section class="file" id="mc-file-2"[^>]*>', dom)
     assert section and "hidden" not in section[0]
     assert len(re.findall(r'<section class="file"[^>]* hidden', dom)) == 2
     # the viewer moved into the chosen file's section and shows open_box's camera target

@@ -111,6 +111,9 @@
       preserveDrawingBuffer: true, // screenshots read the last frame
     });
     renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
+    // drawn in the order added (the model, then the overlays in ORDER); no depth sorting,
+    // which would also ask every geometry for a bounding sphere (NaN with a NaN coordinate)
+    renderer.sortObjects = false;
     renderer.setPixelRatio(window.devicePixelRatio || 1);
     renderer.setClearColor(rgb(config.background || [250, 250, 250]), 1);
     scene = new THREE.Scene();
@@ -581,7 +584,8 @@
   }
 
   function sectionOf(index) {
-    return document.getElementById("file-" + index);
+    // sections are "mc-file-N" and the address says "#file-N": no anchor to jump to
+    return document.getElementById("mc-file-" + index);
   }
 
   function select(index) {
@@ -614,8 +618,24 @@
 
   function wire() {
     document.addEventListener("click", function (event) {
-      var button = event.target.closest ? event.target.closest("button.frame") : null;
+      if (!event.target.closest) return;
+      var button = event.target.closest("button.frame");
       if (button) frameCode(button.getAttribute("data-code"));
+      // a file of the list: shown in place, the page not scrolled to its anchor
+      var link = event.target.closest(".file-list a[data-file]");
+      if (link && !event.ctrlKey && !event.metaKey && !event.shiftKey) {
+        event.preventDefault();
+        try {
+          history.pushState(null, "", "#file-" + link.getAttribute("data-file"));
+        } catch (e) {
+          /* a browser that refuses pushState on file: pages still shows the file */
+        }
+        select(Number(link.getAttribute("data-file")));
+      }
+    });
+    window.addEventListener("popstate", function () {
+      var index = indexFromHash();
+      if (index !== null) select(index);
     });
     window.addEventListener("hashchange", function () {
       var index = indexFromHash();
