@@ -63,8 +63,10 @@ def _worker_main(
     cache_dir: str | None,
     supervisor: int,
     not_ours: Sequence[Connection] = (),
+    threads: int = 1,
 ) -> None:
-    """Worker loop: receive (index, path, options), send (index, report dict)."""
+    """Worker loop: receive (index, path, options), send (index, report dict). `threads`:
+    analysis threads per file (more than one only when the batch is one file)."""
     from meshcheck.batch.lifetime import die_with_parent
 
     # the supervisor's ends of this and every other worker's pipe came with the fork: close
@@ -81,8 +83,10 @@ def _worker_main(
     prepare_worker(memory_limit)
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_DFL)
+    import meshcheck.runner
     from meshcheck.runner import check_path
 
+    meshcheck.runner.THREADS = threads
     while True:
         try:
             message = conn.recv()
@@ -135,7 +139,9 @@ def run_batch(
     def spawn() -> _Worker:
         parent, child = ctx.Pipe()
         not_ours = [parent, *(w.conn for w in workers)]
-        args = (child, memory_limit, cache_dir, os.getpid(), not_ours)
+        # one file alone may use the cores the run is allowed (-j) as threads within it
+        threads = jobs if len(paths) == 1 else 1
+        args = (child, memory_limit, cache_dir, os.getpid(), not_ours, threads)
         process = ctx.Process(target=_worker_main, args=args)
         process.daemon = True
         process.start()

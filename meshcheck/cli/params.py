@@ -134,7 +134,7 @@ def worker_limits() -> Callable[[F], F]:
             "--jobs",
             type=click.IntRange(min=1),
             default=None,
-            help="Worker processes  [default: the CPU count].",
+            help="Worker processes; for one file, threads within it  [default: the CPU count].",
         ),
         click.option(
             "--timeout",
