@@ -64,9 +64,11 @@ def check_path(path: str, options: CheckOptions, cache_dir: str | None = None) -
     """
     import os
 
-    views = os.environ.get(VIEW_DIR_ENV)
-    if views:
-        return _guarded(path, options, lambda: _analyse(path, options, views=views))
+    from meshcheck.report.thumbnails import THUMBNAIL_DIR_ENV
+
+    views, thumbs = os.environ.get(VIEW_DIR_ENV), os.environ.get(THUMBNAIL_DIR_ENV)
+    if views or thumbs:  # pictures from this very analysis: the cache is not read
+        return _guarded(path, options, lambda: _analyse(path, options, views=views, thumbs=thumbs))
     if cache_dir is None:
         return _guarded(path, options, lambda: _analyse(path, options))
     return _guarded(path, options, lambda: _cached(path, options, cache_dir))
@@ -119,7 +121,11 @@ def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
 
 
 def _analyse(
-    path: str, options: CheckOptions, data: bytes | None = None, views: str | None = None
+    path: str,
+    options: CheckOptions,
+    data: bytes | None = None,
+    views: str | None = None,
+    thumbs: str | None = None,
 ) -> FileReport:
     from meshcheck.core import kernels
     from meshcheck.io import load, load_bytes
@@ -135,11 +141,14 @@ def _analyse(
             "MC008", f"{mesh.faces.shape[0]} triangles, above --max-faces {options.max_faces}"
         )
     clock.lap("read")
-    if not views:
+    if not views and not thumbs:
         return _with_objects(_analyse_mesh(path, options, mesh, clock), path, options, mesh)
     ctx = _context(path, options, mesh, clock)
     report = _checked(ctx, clock)
-    _keep_view(views, report, ctx)
+    if views:
+        _keep_view(views, report, ctx)
+    if thumbs:
+        _keep_thumbnail(thumbs, report, ctx)
     del ctx  # a container's objects are analysed next, one at a time
     return _with_objects(report, path, options, mesh)
 
@@ -153,6 +162,16 @@ def _keep_view(folder: str, report: FileReport, ctx: Any) -> None:
 
     with contextlib.suppress(Exception):
         keep_view(folder, report, ctx)
+
+
+def _keep_thumbnail(folder: str, report: FileReport, ctx: Any) -> None:
+    """The file's picture for `--thumbnails`; a picture that fails costs only itself."""
+    import contextlib
+
+    from meshcheck.report.thumbnails import keep_thumbnail
+
+    with contextlib.suppress(Exception):
+        keep_thumbnail(folder, report, ctx)
 
 
 def _with_objects(report: FileReport, path: str, options: CheckOptions, mesh: Any) -> FileReport:

@@ -70,6 +70,7 @@ class CheckArgs:
     no_cache: bool
     executor: str
     scheduler: str | None
+    thumbnails: str | None
 
 
 @dataclass(frozen=True)
@@ -153,6 +154,12 @@ class RunSettings:
     metavar="ADDRESS",
     help="Dask scheduler address for --executor dask, e.g. tcp://HOST:8786.",
 )
+@click.option(
+    "--thumbnails",
+    type=click.Path(file_okay=False),
+    metavar="DIR",
+    help="Also write a PNG of each file with its defects into DIR (320×240).",
+)
 def check(**flags: Any) -> None:
     """Check mesh files (folders stand for the mesh files under them)."""
     args = CheckArgs(**flags)
@@ -166,10 +173,33 @@ def check(**flags: Any) -> None:
     known = _known_baseline(args.baseline)
     stream_out = args.fmt == "jsonl" and not args.output and not args.write_baseline
     stream = JsonlStream(known) if stream_out else None
-    with _views_kept(args.fmt) as views:
+    with _views_kept(args.fmt) as views, _thumbnails_kept(args.thumbnails):
         reports = _run(files, options, config, settings, args, stream)
         reports = _with_unreadable(reports, unreadable, options, stream)
         _emit(reports, options, config, args, known, stream, views)
+
+
+@contextlib.contextmanager
+def _thumbnails_kept(folder: str | None) -> Iterator[None]:
+    """For `--thumbnails DIR`: the folder made, and named to the workers for the run."""
+    if not folder:
+        yield
+        return
+    from meshcheck.report.thumbnails import THUMBNAIL_DIR_ENV
+
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as error:
+        raise click.UsageError(f"--thumbnails {folder}: {error.strerror}") from None
+    before = os.environ.get(THUMBNAIL_DIR_ENV)
+    os.environ[THUMBNAIL_DIR_ENV] = os.path.abspath(folder)
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop(THUMBNAIL_DIR_ENV, None)
+        else:
+            os.environ[THUMBNAIL_DIR_ENV] = before
 
 
 @contextlib.contextmanager
@@ -517,4 +547,26 @@ def _emit(
         write_atomic(args.output, text)
     else:
         click.echo(text, nl=False, color=use_color)
+    if args.fmt == "github":
+        _job_summary(reports, summary, options, args.thumbnails)
     sys.exit(int(exit_code(reports, options, exit_zero)))
+
+
+def _job_summary(
+    reports: list[FileReport], summary: dict[str, Any], options: CheckOptions, folder: str | None
+) -> None:
+    """With `--format github` in a GitHub Actions job: the files with findings (and their
+    thumbnails) appended to the job summary, `$GITHUB_STEP_SUMMARY`."""
+    target = os.environ.get("GITHUB_STEP_SUMMARY")
+    if not target:
+        return
+    from meshcheck.report.shared import summary_sentence
+    from meshcheck.report.thumbnails import THUMBNAIL_URL_ENV, step_summary
+
+    line = summary_sentence(summary, options.fail_severity.label)
+    text = step_summary(reports, line, folder, os.environ.get(THUMBNAIL_URL_ENV))
+    try:
+        with open(target, "a", encoding="utf-8") as out:
+            out.write(text)
+    except OSError as error:
+        warn(f"GITHUB_STEP_SUMMARY {target}: {error.strerror}")
