@@ -29,9 +29,10 @@ from typing import Any
 
 import numpy as np
 
-#: array length from which the C kernels beat the numpy path (measured, bench/kernel_sizes.py:
-#: from about 1k rows the C kernel is faster on every job; below, either takes microseconds)
-MIN_ELEMENTS_C = 1_000
+#: array length from which the C kernels take the work (measured with bench/kernel_sizes.py:
+#: at 100 triangles they are already 3-15× faster than the numpy path on every job but the
+#: locality order, where both are ~0.1 ms; below that either takes microseconds)
+MIN_ELEMENTS_C = 100
 #: array length from which a process loads the numba kernels (importing numba and its first
 #: dispatch cost ~0.5 s, about what the numpy path spends on this many elements)
 MIN_ELEMENTS = 600_000

@@ -103,14 +103,23 @@ def self_intersecting_pairs(
         assert kernels is not None
         # the levels' (serial) bucketing runs on a thread each for big meshes
         workers = min(len(kernel_levels), _workers()) if len(mesh.box) >= THREADED_FACES else 1
-        if workers == 1:
-            for lv in kernel_levels:
-                found.extend(_kernel_pairs(kernels, mesh, _kernel_entries(kernels, mesh, lv)))
-        else:
+
+        def serial() -> list[IntArray]:
+            return [
+                p
+                for lv in kernel_levels
+                for p in _kernel_pairs(kernels, mesh, _kernel_entries(kernels, mesh, lv))
+            ]
+
+        def threaded() -> list[IntArray]:
+            out: list[IntArray] = []
             with ThreadPoolExecutor(workers) as pool:
                 grids = pool.map(lambda lv: _kernel_entries(kernels, mesh, lv), kernel_levels)
                 for grid in grids:
-                    found.extend(_kernel_pairs(kernels, mesh, grid))
+                    out.extend(_kernel_pairs(kernels, mesh, grid))
+            return out
+
+        found.extend(serial() if workers == 1 else _threads_or_serial(threaded, serial))
     found.extend(_numpy_levels(mesh, numpy_levels))
     pairs = np.concatenate(found) if found else empty
     return _group_pairs(mesh.grp[pairs[:, 0]], mesh.grp[pairs[:, 1]])
@@ -1015,8 +1024,24 @@ def _in_ranges(n: int, fn: Any) -> None:
         fn(0, n)
         return
     cuts = [n * k // workers for k in range(workers + 1)]
-    with ThreadPoolExecutor(workers) as pool:
-        list(pool.map(lambda k: fn(cuts[k], cuts[k + 1]), range(workers)))
+
+    def threaded() -> None:
+        with ThreadPoolExecutor(workers) as pool:
+            list(pool.map(lambda k: fn(cuts[k], cuts[k + 1]), range(workers)))
+
+    _threads_or_serial(threaded, lambda: fn(0, n))  # fn writes disjoint rows: a rerun is safe
+
+
+def _threads_or_serial(threaded: Any, serial: Any) -> Any:
+    """threaded(), or serial() where no thread can start (an address-space limit such as
+    --max-memory reserves each thread's stack up front): the same answer, one core. Both
+    only compute, so a partial threaded run is simply redone."""
+    try:
+        return threaded()
+    except RuntimeError as error:
+        if "thread" not in str(error):
+            raise
+    return serial()
 
 
 def _kernel_entries(kernels: Any, mesh: _Mesh, level: int) -> tuple[Any, ...]:
@@ -1059,11 +1084,14 @@ def _kernel_pairs(kernels: Any, mesh: _Mesh, grid: tuple[Any, ...]) -> list[IntA
         hits, undecided = kernels.level_pairs(*args, b[0], b[1])
         return hits, undecided
 
+    def threaded() -> list[tuple[IntArray, IntArray]]:
+        with ThreadPoolExecutor(len(ranges)) as pool:
+            return list(pool.map(run, ranges))
+
     if len(ranges) == 1:
         results = [run(ranges[0])]
     else:
-        with ThreadPoolExecutor(len(ranges)) as pool:
-            results = list(pool.map(run, ranges))
+        results = _threads_or_serial(threaded, lambda: [run((0, n_buckets))])
     out: list[IntArray] = []
     for hits, undecided in results:
         out.append(hits)
