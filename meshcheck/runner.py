@@ -323,8 +323,12 @@ def _early_crossings(points: Any, triangles: Any, options: CheckOptions) -> Any:
     from concurrent.futures import ThreadPoolExecutor
 
     pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="meshcheck-crossings")
-    future = pool.submit(_crossings, points, triangles, True, options)
-    pool.shutdown(wait=False)
+    try:
+        future = pool.submit(_crossings, points, triangles, True, options)
+    except RuntimeError:  # no thread can start (a tight --max-memory): run it in turn
+        return None
+    finally:
+        pool.shutdown(wait=False)
     return future
 
 

@@ -41,7 +41,7 @@ def _format_of(path: str, what: str) -> str:
 @click.option("--no-backup", is_flag=True, help="With --in-place: no IN.orig.")
 @click.option("--force", is_flag=True, help="Replace an existing OUT (or IN.orig).")
 @click.option("--dry-run", is_flag=True, help="Report what would be done; write nothing.")
-@params.report_format(["text", "json"])
+@params.report_format(["text", "json", "html"])
 @click.option(
     "--close-holes",
     type=click.IntRange(min=1),
@@ -108,7 +108,12 @@ def fix(**flags: Any) -> None:
     report = _run(request)
     from meshcheck.repair.render import to_json, to_text
 
-    click.echo(to_json(report) if args.fmt == "json" else to_text(report), nl=False)
+    if args.fmt == "html":
+        from meshcheck.repair.render_html import to_html
+
+        click.echo(to_html(report), nl=False)
+    else:
+        click.echo(to_json(report) if args.fmt == "json" else to_text(report), nl=False)
     sys.exit(report.exit_code)
 
 

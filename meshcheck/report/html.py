@@ -286,12 +286,23 @@ def render(
     # first shown: the first failing file that has a model, else the first failing, else the first
     failing = [f.index for f in files if f.report.fails(threshold)]
     selected = next((i for i in failing if files[i].data is not None), failing[0] if failing else 0)
+    heading = esc(summary_sentence(summary, options.fail_on))
+    if configs:
+        heading += f'</p><p class="config">config: {esc(", ".join(configs))}'
+    return page(files, selected, "meshcheck report", heading, threshold)
+
+
+def page(
+    files: list[_FilePart], selected: int, name: str, heading: str, threshold: Any, lead: str = ""
+) -> str:
+    """The whole page: a header (`heading`: HTML already escaped), `lead` HTML before the
+    files, the file list when there are several, one section per file, one viewer."""
     # the one viewer starts in the shown file, or in the first that has a model (hidden there)
     home = selected if files and files[selected].data is not None else None
     if home is None:
         home = next((f.index for f in files if f.data is not None), None)
     multi = len(files) > 1
-    title = "meshcheck report" + ("" if multi or not files else f": {esc(files[0].report.path)}")
+    title = name + ("" if multi or not files else f": {esc(files[0].report.path)}")
     out = [
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',
@@ -302,13 +313,12 @@ def render(
         "<noscript><style>.file[hidden]{display:block}.viewer{display:none}</style></noscript>",
         "</head>",
         f'<body class="{"multi" if multi else "single"}" data-meshcheck-viewer="loading">',
-        '<header class="top"><h1>meshcheck report</h1>',
-        f'<p class="summary">{esc(summary_sentence(summary, options.fail_on))}</p>',
+        f'<header class="top"><h1>{esc(name)}</h1>',
+        f'<p class="summary">{heading}</p>',
+        "</header>",
+        lead,
+        '<div class="page">',
     ]
-    if configs:
-        out.append(f'<p class="config">config: {esc(", ".join(configs))}</p>')
-    out.append("</header>")
-    out.append('<div class="page">')
     if multi:
         out.append(_file_list(files, threshold, selected))
     out.append('<main class="files">')

@@ -5,7 +5,8 @@ Boundary loops are the only saturated red (R ≥ 170, G ≤ 100, B ≤ 100 even 
 contract a test harness reads); every other colour stays outside that range: shell colours are
 muted with G close to R, so shading that brings R under 170 brings G down with it. The defect
 colours follow the Okabe–Ito set where they can (distinct under the common colour-vision types),
-and each class also has its own mark: solid thick lines, dashed lines, diamonds, hatching.
+and each class also has its own mark: solid thick lines, dashed lines, diamonds, hatching (the
+faces a repair changed, shown by `fix --format html`, are hatched the other way, in sky blue).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ OVERLAY_STYLE: dict[str, tuple[tuple[int, int, int], str, str]] = {
     "pinch": ((0, 114, 178), "diamond", "pinch vertex (MC301)"),
     "flip": ((204, 121, 167), "hatched face", "face to flip (MC401/402/403)"),
     "crossing": ((240, 228, 66), "dotted face", "self-intersecting face (MC504)"),
+    "changed": ((86, 180, 233), "hatched face", "face changed by the repair (fix)"),
 }
 
 #: muted shell colours, cycled by shell number (G ≥ 0.8 R: no shade of them reads as red)

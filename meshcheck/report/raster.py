@@ -60,7 +60,7 @@ DEPTH_BIAS = 0.003  # of the model's depth range, plus DEPTH_BIAS_PX pixels' wor
 DEPTH_BIAS_PX = 2.0
 
 #: faces under lines under points; the boundary red over the dashed orange
-_DRAW_ORDER = ("flip", "crossing", "nonmanifold", "boundary", "pinch")
+_DRAW_ORDER = ("changed", "flip", "crossing", "nonmanifold", "boundary", "pinch")
 _EMPTY = np.iinfo(np.int64).max
 _DEPTH_STEPS = (1 << 31) - 1
 _TILES = (1, 2, 4, 8, 16, 32)
@@ -602,6 +602,8 @@ def _face_mark(name: str, cols: np.ndarray, rows: np.ndarray) -> np.ndarray:
     5 px (crossing); fixed to the picture's pixels, so touching faces continue the pattern."""
     if name == "flip":
         return np.asarray((cols + rows) % 7 < 3)
+    if name == "changed":  # hatched the other way
+        return np.asarray((cols - rows) % 7 < 3)
     return np.asarray((cols % 5 < 2) & (rows % 5 < 2))
 
 

@@ -31,6 +31,7 @@ OVERLAY_CODES: dict[str, tuple[str, ...]] = {
     "pinch": ("MC301",),
     "flip": ("MC401", "MC402", "MC403"),
     "crossing": ("MC504",),
+    "changed": (),  # faces `fix` changed (its HTML page); no check code
 }
 
 
