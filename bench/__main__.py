@@ -45,6 +45,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     )
     p.add_argument("--sizes", default=DEFAULT_SIZES, help="torus sizes, e.g. 10k,100k,1M,4M,10M")
     p.add_argument("--formats", default="stl,ply", help="file formats of the torus cases")
+    p.add_argument(
+        "--real",
+        default=None,
+        help="real models in file order, name:subdivision levels (default: "
+        "rocker-arm:3,rocker-arm:4,stanford-bunny:2; 'none' for none)",
+    )
     p.add_argument("-n", "--repeat", type=int, default=3, help="runs per tool and case (best of N)")
     p.add_argument(
         "--repeat-large",
@@ -95,6 +101,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="exit 1 if meshcheck failed on a single-file case or any tool answered wrongly",
     )
     args = p.parse_args(argv)
+    if args.real is None:
+        from bench.real_models import DEFAULT_REAL
+
+        args.real = "none" if args.quick else DEFAULT_REAL
     if args.quick:
         args.sizes, args.repeat = "10k", 1
         if "--batch-files" not in (argv if argv is not None else sys.argv[1:]):
@@ -174,6 +184,10 @@ def main(argv: list[str] | None = None) -> int:
 
     log(f"\n== meshes (cache: {args.cache})")
     cases = [m for n in sizes for m in meshes.torus_case(args.cache, n, formats, log=log)]
+    if args.real != "none":
+        from bench.real_models import real_cases
+
+        cases += real_cases(args.cache, args.real, log=log)
     batch = None
     if not args.no_batch and args.batch_files > 0:
         batch = meshes.batch_case(args.cache, args.batch_files, log=log)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -94,6 +95,75 @@ def rocker_arm(levels: int = 3, source: Path | None = None, out: Path | None = N
     write_stl(path, verts, faces, f"rocker-arm subdivided x{4**levels}, file order")
     manifest.write_text(json.dumps({**want, "triangles": int(faces.shape[0])}))
     return path
+
+
+#: the real models of `python -m bench` (`--real`): name:levels; "rocker-arm:3" is the closed
+#: genus-1 model at 1.29M triangles, ":4" at 5.1M; the Stanford bunny is a scan (open, holes)
+#: at 1.11M
+DEFAULT_REAL = "rocker-arm:3,rocker-arm:4,stanford-bunny:2"
+
+
+def real_cases(cache: Path, specs: str, log=print) -> list:
+    """The real models as bench cases (binary STL, file order), each with the facts its
+    construction guarantees: the float32 weld and edge count of the written soup, the
+    components of the source (subdivision keeps them), genus and volume from those."""
+    from bench.meshes import MeshFile, expected_for
+
+    out = []
+    for spec in (s.strip() for s in specs.split(",") if s.strip()):
+        name, _, levels_text = spec.partition(":")
+        levels = int(levels_text or 3)
+        try:
+            source = find_source(f"{name}.obj")
+        except FileNotFoundError as missing:
+            log(f"  skipping real model {spec}: {missing}")
+            continue
+        path = cache / f"{name.replace('-', '_')}_x{4**levels}.stl"
+        manifest = path.with_suffix(".json")
+        want = {"generator": GENERATOR_VERSION, "source": str(source), "levels": levels}
+        data = json.loads(manifest.read_text()) if manifest.is_file() else {}
+        if not path.is_file() or {k: data.get(k) for k in want} != want or "expected" not in data:
+            log(f"  generating {name} subdivided {levels}x -> {path.name}")
+            verts, faces = read_obj(source)
+            components = _components(verts, faces)
+            for _ in range(levels):
+                verts, faces = subdivide(verts, faces)
+            write_stl(path, verts, faces, f"{name} subdivided x{4**levels}, file order")
+            exp = expected_for(verts, faces, components=components, kind=name)
+            data = {**want, "triangles": int(faces.shape[0]), "expected": asdict(exp)}
+            manifest.write_text(json.dumps(data))
+        from bench.meshes import Expected
+
+        expected = Expected(**data["expected"])
+        label = f"{name} {_size(expected.triangles)}"
+        out.append(MeshFile(path=path, fmt="stl", label=label, expected=expected))
+    return out
+
+
+def _size(n: int) -> str:
+    return f"{n / 1e6:.2f}M" if n >= 1_000_000 else f"{n / 1e3:.0f}k"
+
+
+def _components(verts: np.ndarray, faces: np.ndarray) -> int:
+    """Edge-connected components of the float32-welded source (scipy, an implementation
+    independent of meshcheck's)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    corners = verts.astype("<f4")[faces].reshape(-1, 3)
+    _, ids = np.unique(corners, axis=0, return_inverse=True)
+    ids = ids.reshape(-1, 3)
+    n_v = int(ids.max()) + 1
+    edges = np.concatenate([ids[:, [0, 1]], ids[:, [1, 2]], ids[:, [2, 0]]])
+    key = np.minimum(edges[:, 0], edges[:, 1]) * n_v + np.maximum(edges[:, 0], edges[:, 1])
+    _, edge_id = np.unique(key, return_inverse=True)
+    f = faces.shape[0]
+    face_of = np.tile(np.arange(f), 3)
+    graph = coo_matrix(
+        (np.ones(3 * f), (face_of, f + edge_id.reshape(-1))), shape=(f + edge_id.max() + 1,) * 2
+    )
+    count, labels = connected_components(graph, directed=False)
+    return int(np.unique(labels[:f]).size)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -65,13 +65,19 @@ def target_lines(raw: dict[str, Any]) -> list[str]:
         else:
             rows.append(
                 (
-                    f"{fmt.upper()} {case.split()[-1]}: peak RSS",
+                    f"{fmt.upper()} {case}: peak RSS",
                     f"≤ {limit_bytes / MIB / 1024:g} GiB",
                     f"{rss / MIB:.0f} MiB",
                     _verdict(rss <= limit_bytes, ""),
                 )
             )
 
+    # issue 17: real models in file order (bench/real_models.py)
+    ratio("rocker-arm 1.29M", "stl", "admesh", 1.0, "rocker-arm 1.29M: time vs ADMesh --exact")
+    ratio("rocker-arm 1.29M", "stl", "trimesh", 0.25, "rocker-arm 1.29M: time vs trimesh")
+    memory("rocker-arm 1.29M", "stl", 1.5 * 1024 * MIB, per_triangle=False)
+    ratio("rocker-arm 5.14M", "stl", "admesh", 0.5, "rocker-arm 5.14M: time vs ADMesh --exact")
+    ratio("stanford-bunny 1.11M", "stl", "admesh", 1.0, "bunny scan 1.11M: time vs ADMesh")
     ratio("torus 1M", "stl", "admesh", 1.0, "STL 1M: time vs ADMesh --exact")
     ratio("torus 1M", "stl", "trimesh", 0.25, "STL 1M: time vs trimesh")
     memory("torus 1M", "stl", 1.5 * 1024 * MIB, per_triangle=False)
