@@ -162,7 +162,7 @@ def _components(verts: np.ndarray, faces: np.ndarray) -> int:
     graph = coo_matrix(
         (np.ones(3 * f), (face_of, f + edge_id.reshape(-1))), shape=(f + edge_id.max() + 1,) * 2
     )
-    count, labels = connected_components(graph, directed=False)
+    _, labels = connected_components(graph, directed=False)
     return int(np.unique(labels[:f]).size)
 
 
