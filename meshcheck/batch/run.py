@@ -133,7 +133,7 @@ def run_batch(
         if warm or len(paths) >= PRELOAD_FILES_COLD:
             self_intersections.preload()  # forked workers inherit the loaded kernels
     results: list[Any] = [None] * len(paths)
-    pending = list(enumerate(paths))[::-1]  # pop() from the end keeps input order
+    pending = _schedule(paths, jobs, streaming=on_result is not None)
     workers: list[_Worker] = []
 
     def spawn() -> _Worker:
@@ -220,6 +220,31 @@ def run_batch(
                 worker.process.kill()
                 worker.process.join(1)
     return results
+
+
+#: up to this many files, a parallel batch starts with its biggest files (below)
+LARGEST_FIRST_FILES = 10_000
+
+
+def _schedule(paths: Sequence[str], jobs: int, streaming: bool) -> list[tuple[int, str]]:
+    """The (index, path) tasks in the order `pop()` hands them out. On several workers the
+    biggest files go first (longest processing time first), so no worker is left with one
+    big file while the others idle at the end; results still come out in input order. A
+    streamed report (one record per file as files finish, in input order) and huge batches
+    keep input order, so the first records are not held back behind the big files."""
+    tasks = list(enumerate(paths))
+    if jobs > 1 and not streaming and len(paths) <= LARGEST_FIRST_FILES:
+        sizes = [_size_of(path) for path in paths]
+        tasks.sort(key=lambda task: (sizes[task[0]], -task[0]))  # biggest last: popped first
+        return tasks
+    return tasks[::-1]
+
+
+def _size_of(path: str) -> int:
+    try:
+        return os.stat(path).st_size
+    except OSError:
+        return 0
 
 
 def _death(exitcode: int | None) -> str:
