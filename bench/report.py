@@ -64,7 +64,11 @@ def matrices(ms: list[Measurement]) -> dict[str, tuple[list[str], list[list[str]
     cols = _columns(ms)
     tools = list(dict.fromkeys(m.tool for m in ms))
     index = {(m.fmt, m.case, m.tool): m for m in ms}
-    heads = ["tool"] + [f"{fmt.upper()} {case.split()[-1]}" for fmt, case in cols]
+    # a torus column is named by its size; a real model by its name and size
+    heads = ["tool"] + [
+        f"{fmt.upper()} {case.split()[-1] if case.startswith('torus') else case}"
+        for fmt, case in cols
+    ]
     ratio_rows: list[list[str]] = []
     rss_rows: list[list[str]] = []
     bases = [baseline(ms, fmt, case) for fmt, case in cols]
