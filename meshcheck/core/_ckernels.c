@@ -1086,12 +1086,38 @@ transversal(int p, int q)
     return p * q <= 0 && (p != 0 || q != 0);
 }
 
-#define PT(f, i) (pos + 9 * (f) + 3 * (i))
+/* the corners and plane terms of one face from the vertices: the same operations as
+ * predicates.plane_terms (and as the old prepared arrays), so the same doubles */
+static inline void
+face_terms(const double *Vt, const int64_t *ix, double *P, double *r)
+{
+    for (int i = 0; i < 3; i++) {
+        for (int c = 0; c < 3; c++) {
+            P[3 * i + c] = Vt[3 * ix[i] + c];
+        }
+    }
+    double bx = P[3] - P[0], by = P[4] - P[1], bz = P[5] - P[2];
+    double cx = P[6] - P[0], cy = P[7] - P[1], cz = P[8] - P[2];
+    double p1 = by * cz, p2 = bz * cy, p3 = bz * cx, p4 = bx * cz, p5 = bx * cy, p6 = by * cx;
+    r[0] = P[0];
+    r[1] = P[1];
+    r[2] = P[2];
+    r[3] = p1 - p2;
+    r[4] = p3 - p4;
+    r[5] = p5 - p6;
+    r[6] = fabs(p1) + fabs(p2);
+    r[7] = fabs(p3) + fabs(p4);
+    r[8] = fabs(p5) + fabs(p6);
+    r[9] = (in3(bx) & in3(by) & in3(bz) & in3(cx) & in3(cy) & in3(cz)) ? 1.0 : 0.0;
+}
+
+#define PA(i) (pa + 3 * (i))
+#define PB(i) (pb + 3 * (i))
 
 /* = self_intersections._narrow for one candidate pair: 1 counts, 0 not, UND */
 static int
-narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *pos, const double *planes,
-       const int8_t *axis, const int8_t *orient)
+narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *Vt, const int8_t *axis,
+       const int8_t *orient)
 {
     const int64_t *ia = idx + 3 * fa, *ib = idx + 3 * fb;
     int shared = 0, ja = -1, na = -1, jb = -1, nb = -1;
@@ -1112,15 +1138,17 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *pos, const doub
             nb = j;
         }
     }
-    const double *ra = planes + 10 * fa, *rb = planes + 10 * fb;
-    int k = axis[fa];
     if (shared == 3) {
         return 1;
     }
+    double pa[9], pb[9], ra[10], rb[10];
+    face_terms(Vt, ia, pa, ra);
+    face_terms(Vt, ib, pb, rb);
+    int k = axis[fa];
     if (shared == 2) {
         /* certificate: b3 not on a3's side of uw in a's projection (see _narrow_edge) */
-        const double *b3 = PT(fb, nb);
-        int o = o2(PT(fa, (na + 1) % 3), PT(fa, (na + 2) % 3), b3, k);
+        const double *b3 = PB(nb);
+        int o = o2(PA((na + 1) % 3), PA((na + 2) % 3), b3, k);
         if (o != UND && o != orient[fa]) {
             return 0;
         }
@@ -1134,8 +1162,8 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *pos, const doub
         return 1;
     }
     if (shared == 1) {
-        const double *v = PT(fa, ja), *a1 = PT(fa, (ja + 1) % 3), *a2 = PT(fa, (ja + 2) % 3);
-        const double *b1 = PT(fb, (jb + 1) % 3), *b2 = PT(fb, (jb + 2) % 3);
+        const double *v = PA(ja), *a1 = PA((ja + 1) % 3), *a2 = PA((ja + 2) % 3);
+        const double *b1 = PB((jb + 1) % 3), *b2 = PB((jb + 2) % 3);
         int sa1 = plane(rb, a1), sa2 = plane(rb, a2);
         if (strict_same(sa1, sa2, sa1) == 1) {
             return 0;
@@ -1175,39 +1203,39 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *pos, const doub
         return weak_same(o3(b1, b2, v, a1), w2, o3(b1, b2, a2, v));
     }
     /* no shared vertex */
-    int s0 = plane(ra, PT(fb, 0)), s1 = plane(ra, PT(fb, 1)), s2 = plane(ra, PT(fb, 2));
+    int s0 = plane(ra, PB(0)), s1 = plane(ra, PB(1)), s2 = plane(ra, PB(2));
     if (strict_same(s0, s1, s2) == 1) {
         return 0;
     }
-    int t0 = plane(rb, PT(fa, 0)), t1 = plane(rb, PT(fa, 1)), t2 = plane(rb, PT(fa, 2));
+    int t0 = plane(rb, PA(0)), t1 = plane(rb, PA(1)), t2 = plane(rb, PA(2));
     if (strict_same(t0, t1, t2) == 1) {
         return 0;
     }
     if (s0 == UND || s1 == UND || s2 == UND || t0 == UND || t1 == UND || t2 == UND) {
         /* certificate: disjoint in a's projection */
-        int ob = o2(PT(fb, 0), PT(fb, 1), PT(fb, 2), k);
+        int ob = o2(PB(0), PB(1), PB(2), k);
         if (ob == UND) {
             ob = 0;
         }
-        int r = tri_tri_2d(PT(fa, 0), PT(fa, 1), PT(fa, 2), orient[fa], PT(fb, 0), PT(fb, 1),
-                           PT(fb, 2), ob, k);
+        int r = tri_tri_2d(PA(0), PA(1), PA(2), orient[fa], PB(0), PB(1),
+                           PB(2), ob, k);
         return r == 0 ? 0 : UND;
     }
     if (s0 == 0 && s1 == 0 && s2 == 0) {
-        int ob = o2(PT(fb, 0), PT(fb, 1), PT(fb, 2), k);
+        int ob = o2(PB(0), PB(1), PB(2), k);
         if (ob == UND) {
             return UND;
         }
-        return tri_tri_2d(PT(fa, 0), PT(fa, 1), PT(fa, 2), orient[fa], PT(fb, 0), PT(fb, 1),
-                          PT(fb, 2), ob, k);
+        return tri_tri_2d(PA(0), PA(1), PA(2), orient[fa], PB(0), PB(1),
+                          PB(2), ob, k);
     }
     int undecided = 0;
     int ss[3] = {s0, s1, s2}, tt[3] = {t0, t1, t2};
     for (int i = 0; i < 3; i++) {
         if (transversal(ss[i], ss[(i + 1) % 3])) {
-            const double *bp = PT(fb, i), *bq = PT(fb, (i + 1) % 3);
-            int r = weak_same(o3(bp, bq, PT(fa, 0), PT(fa, 1)), o3(bp, bq, PT(fa, 1), PT(fa, 2)),
-                              o3(bp, bq, PT(fa, 2), PT(fa, 0)));
+            const double *bp = PB(i), *bq = PB((i + 1) % 3);
+            int r = weak_same(o3(bp, bq, PA(0), PA(1)), o3(bp, bq, PA(1), PA(2)),
+                              o3(bp, bq, PA(2), PA(0)));
             if (r == 1) {
                 return 1;
             }
@@ -1218,9 +1246,9 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *pos, const doub
     }
     for (int j = 0; j < 3; j++) {
         if (transversal(tt[j], tt[(j + 1) % 3])) {
-            const double *ap = PT(fa, j), *aq = PT(fa, (j + 1) % 3);
-            int r = weak_same(o3(PT(fb, 0), PT(fb, 1), ap, aq), o3(PT(fb, 1), PT(fb, 2), ap, aq),
-                              o3(PT(fb, 2), PT(fb, 0), ap, aq));
+            const double *ap = PA(j), *aq = PA((j + 1) % 3);
+            int r = weak_same(o3(PB(0), PB(1), ap, aq), o3(PB(1), PB(2), ap, aq),
+                              o3(PB(2), PB(0), ap, aq));
             if (r == 1) {
                 return 1;
             }
@@ -1231,6 +1259,9 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *pos, const doub
     }
     return undecided ? UND : 0;
 }
+
+#undef PA
+#undef PB
 
 /* a growable list of (a, b) int64 pairs */
 typedef struct {
@@ -1264,6 +1295,24 @@ pairs_bytes(pairs_t *p)
 
 /* ------------------------------------------------------------------------------ preparation */
 
+/* the box (lo xyz, hi xyz) of one face's corners in Vb; returns its largest extent */
+static inline double
+face_box(const double *Vb, int64_t i0, int64_t i1, int64_t i2, double *B)
+{
+    double e = 0.0;
+    for (int c = 0; c < 3; c++) {
+        double x0 = Vb[3 * i0 + c], x1 = Vb[3 * i1 + c], x2 = Vb[3 * i2 + c];
+        double lo = x0 < x1 ? x0 : x1, hi = x0 > x1 ? x0 : x1;
+        lo = lo < x2 ? lo : x2;
+        hi = hi > x2 ? hi : x2;
+        B[c] = lo;
+        B[3 + c] = hi;
+        double d = hi - lo;
+        e = c ? (d > e ? d : e) : d;
+    }
+    return e;
+}
+
 /* = _numba_self_intersections.face_filter over faces f0..f1-1 */
 static PyObject *
 si_face_filter(PyObject *self, PyObject *args)
@@ -1294,18 +1343,7 @@ si_face_filter(PyObject *self, PyObject *args)
     in_range = ids_in_range(F + 3 * f0, 3 * (f1 - f0), nvt);
     for (Py_ssize_t f = f0; in_range && f < f1; f++) {
         int64_t i0 = F[3 * f], i1 = F[3 * f + 1], i2 = F[3 * f + 2];
-        double e = 0.0;
-        for (int c = 0; c < 3; c++) {
-            double x0 = Vb[3 * i0 + c], x1 = Vb[3 * i1 + c], x2 = Vb[3 * i2 + c];
-            double lo = x0 < x1 ? x0 : x1, hi = x0 > x1 ? x0 : x1;
-            lo = lo < x2 ? lo : x2;
-            hi = hi > x2 ? hi : x2;
-            B[6 * f + c] = lo;
-            B[6 * f + 3 + c] = hi;
-            double d = hi - lo;
-            e = c ? (d > e ? d : e) : d;
-        }
-        E[f] = e;
+        E[f] = face_box(Vb, i0, i1, i2, B + 6 * f);
         axis[f] = 0;
         orient[f] = 0;
         if (i0 == i1 || i0 == i2 || i1 == i2) {
@@ -1562,43 +1600,40 @@ done:
     return result;
 }
 
-/* = gather_faces: rows t0..t1-1 of the prepared mesh */
+/* gather_faces: rows t0..t1-1 of the prepared mesh (face perm[t] of the input): its vertex
+ * indices, box (recomputed from Vb as face_filter computed it), axis, orientation, group
+ * (perm[t] itself when g is empty) and level. The corners and plane terms are not stored:
+ * level_pairs computes them from Vt per pair. */
 static PyObject *
 si_gather_faces(PyObject *self, PyObject *args)
 {
-    Py_buffer vt, fb, gb, boxb, extb, axb, orib, permb, idxb, posb, fboxb, plb, faxb, forib, grpb,
-        lvlb;
+    Py_buffer vt, fb, gb, axb, orib, permb, idxb, fboxb, faxb, forib, grpb, lvlb;
     double cell;
     Py_ssize_t t0, t1, nv, nf, nout, ng, nperm;
     int in_range = 1;
     PyObject *result = NULL;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*dnnw*w*w*w*w*w*w*w*", &vt, &fb, &gb, &boxb,
-                          &extb, &axb, &orib, &permb, &cell, &t0, &t1, &idxb, &posb, &fboxb,
-                          &plb, &faxb, &forib, &grpb, &lvlb)) {
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dnnw*w*w*w*w*w*", &vt, &fb, &gb, &axb, &orib,
+                          &permb, &cell, &t0, &t1, &idxb, &fboxb, &faxb, &forib, &grpb, &lvlb)) {
         return NULL;
     }
-    if (check_len(&vt, 8, 3, &nv, "Vt") < 0 || check_len(&fb, 8, 3, &nf, "F") < 0 ||
-        check_len(&gb, 8, 1, &ng, "g") < 0 || check_exact(&boxb, 48 * nf, "box") < 0 ||
-        check_exact(&extb, 8 * nf, "ext") < 0 || check_exact(&axb, nf, "axis") < 0 ||
+    if (check_len(&vt, 8, 3, &nv, "Vb") < 0 || check_len(&fb, 8, 3, &nf, "F") < 0 ||
+        check_len(&gb, 8, 1, &ng, "g") < 0 || check_exact(&axb, nf, "axis") < 0 ||
         check_exact(&orib, nf, "orient") < 0 || check_len(&permb, 8, 1, &nperm, "perm") < 0 ||
-        check_len(&idxb, 8, 3, &nout, "idx") < 0 || check_exact(&posb, 72 * nout, "pos") < 0 ||
-        check_exact(&fboxb, 48 * nout, "fbox") < 0 ||
-        check_exact(&plb, 80 * nout, "planes") < 0 || check_exact(&faxb, nout, "fax") < 0 ||
-        check_exact(&forib, nout, "fori") < 0 || check_exact(&grpb, 8 * nout, "grp") < 0 ||
-        check_exact(&lvlb, 8 * nout, "lvl") < 0) {
+        check_len(&idxb, 8, 3, &nout, "idx") < 0 || check_exact(&fboxb, 48 * nout, "fbox") < 0 ||
+        check_exact(&faxb, nout, "fax") < 0 || check_exact(&forib, nout, "fori") < 0 ||
+        check_exact(&grpb, 8 * nout, "grp") < 0 || check_exact(&lvlb, 8 * nout, "lvl") < 0) {
         goto done;
     }
-    if (ng != nf || nperm != nout || t0 < 0 || t1 > nout || t0 > t1) {
+    if ((ng != nf && ng != 0) || nperm != nout || t0 < 0 || t1 > nout || t0 > t1) {
         PyErr_SetString(PyExc_ValueError, "gather_faces: inconsistent sizes");
         goto done;
     }
-    const double *Vt = (const double *)vt.buf, *box = (const double *)boxb.buf,
-                 *ext = (const double *)extb.buf;
+    const double *Vb = (const double *)vt.buf;
     const int64_t *F = (const int64_t *)fb.buf, *g = (const int64_t *)gb.buf,
                   *perm = (const int64_t *)permb.buf;
     const int8_t *axis = (const int8_t *)axb.buf, *orient = (const int8_t *)orib.buf;
     int64_t *idx = (int64_t *)idxb.buf, *grp = (int64_t *)grpb.buf, *lvl = (int64_t *)lvlb.buf;
-    double *pos = (double *)posb.buf, *fbox = (double *)fboxb.buf, *planes = (double *)plb.buf;
+    double *fbox = (double *)fboxb.buf;
     int8_t *fax = (int8_t *)faxb.buf, *fori = (int8_t *)forib.buf;
     Py_BEGIN_ALLOW_THREADS
     in_range = ids_in_range(perm + t0, t1 - t0, nf);
@@ -1611,35 +1646,15 @@ si_gather_faces(PyObject *self, PyObject *args)
                 break;
             }
             idx[3 * t + i] = v;
-            for (int c = 0; c < 3; c++) {
-                pos[9 * t + 3 * i + c] = Vt[3 * v + c];
-            }
         }
         if (!in_range) {
             break;
         }
-        for (int c = 0; c < 6; c++) {
-            fbox[6 * t + c] = box[6 * f + c];
-        }
-        const double *P = pos + 9 * t;
-        double bx = P[3] - P[0], by = P[4] - P[1], bz = P[5] - P[2];
-        double cx = P[6] - P[0], cy = P[7] - P[1], cz = P[8] - P[2];
-        double p1 = by * cz, p2 = bz * cy, p3 = bz * cx, p4 = bx * cz, p5 = bx * cy, p6 = by * cx;
-        double *r = planes + 10 * t;
-        r[0] = P[0];
-        r[1] = P[1];
-        r[2] = P[2];
-        r[3] = p1 - p2;
-        r[4] = p3 - p4;
-        r[5] = p5 - p6;
-        r[6] = fabs(p1) + fabs(p2);
-        r[7] = fabs(p3) + fabs(p4);
-        r[8] = fabs(p5) + fabs(p6);
-        r[9] = (in3(bx) & in3(by) & in3(bz) & in3(cx) & in3(cy) & in3(cz)) ? 1.0 : 0.0;
+        double ext = face_box(Vb, idx[3 * t], idx[3 * t + 1], idx[3 * t + 2], fbox + 6 * t);
         fax[t] = axis[f];
         fori[t] = orient[f];
-        grp[t] = g[f];
-        double q = ext[f] / cell;
+        grp[t] = ng ? g[f] : f;
+        double q = ext / cell;
         lvl[t] = q > 1.0 ? (int64_t)ceil(log2(q)) : 0;
     }
     Py_END_ALLOW_THREADS
@@ -1653,15 +1668,11 @@ done:
     PyBuffer_Release(&vt);
     PyBuffer_Release(&fb);
     PyBuffer_Release(&gb);
-    PyBuffer_Release(&boxb);
-    PyBuffer_Release(&extb);
     PyBuffer_Release(&axb);
     PyBuffer_Release(&orib);
     PyBuffer_Release(&permb);
     PyBuffer_Release(&idxb);
-    PyBuffer_Release(&posb);
     PyBuffer_Release(&fboxb);
-    PyBuffer_Release(&plb);
     PyBuffer_Release(&faxb);
     PyBuffer_Release(&forib);
     PyBuffer_Release(&grpb);
@@ -1677,7 +1688,19 @@ typedef struct {
     int64_t n, lv;
     double origin[3], inv;
     int64_t dims[3];
+    int64_t z0, z1; /* the slab of cells iz in [z0, z1) (all: 0, dims[2]) */
+    int64_t f0, f1; /* the faces that may have cells there (all: 0, n) */
 } grid_t;
+
+static inline void
+cells(const grid_t *g, int64_t f, int64_t c[6])
+{
+    const double *b = g->box + 6 * f;
+    for (int k = 0; k < 3; k++) {
+        c[k] = cell_of(b[k], g->origin[k], g->inv);
+        c[3 + k] = cell_of(b[3 + k], g->origin[k], g->inv);
+    }
+}
 
 static int
 parse_grid(grid_t *g, Py_buffer *box, Py_buffer *level, Py_ssize_t lv, Py_buffer *org, double inv,
@@ -1695,18 +1718,29 @@ parse_grid(grid_t *g, Py_buffer *box, Py_buffer *level, Py_ssize_t lv, Py_buffer
     memcpy(g->origin, org->buf, 24);
     memcpy(g->dims, dim->buf, 24);
     g->inv = inv;
+    if (g->z1 < 0) {
+        g->z1 = g->dims[2];
+    }
+    if (g->f1 < 0) {
+        g->f1 = n;
+    }
+    if (g->z0 < 0 || g->z0 > g->z1 || g->f0 < 0 || g->f0 > g->f1 || g->f1 > n) {
+        PyErr_SetString(PyExc_ValueError, "grid: bad slab");
+        return -1;
+    }
     return 0;
 }
 
-static inline void
-cells(const grid_t *g, int64_t f, int64_t c[6])
+/* the face's cells clipped to the slab; 0 if it has none there */
+static inline int
+slab_cells(const grid_t *g, int64_t f, int64_t c[6], int64_t *zlo, int64_t *zhi)
 {
-    const double *b = g->box + 6 * f;
-    for (int k = 0; k < 3; k++) {
-        c[k] = cell_of(b[k], g->origin[k], g->inv);
-        c[3 + k] = cell_of(b[3 + k], g->origin[k], g->inv);
-    }
+    cells(g, f, c);
+    *zlo = c[2] > g->z0 ? c[2] : g->z0;
+    *zhi = c[5] < g->z1 - 1 ? c[5] : g->z1 - 1;
+    return *zlo <= *zhi;
 }
+
 
 /* = level_entries: the grid of level lv by a radix sort of its entries. Returns (starts,
  * face, corner, native) as bytearrays. */
@@ -1722,7 +1756,12 @@ si_level_entries(PyObject *self, PyObject *args)
              *o_native = NULL;
     int64_t *keys = NULL, *vals = NULL, *starts = NULL, *face = NULL;
     uint8_t *corner = NULL, *native = NULL;
-    if (!PyArg_ParseTuple(args, "y*y*ny*dy*", &box, &level, &lv, &org, &inv, &dim)) {
+    g.z0 = 0;
+    g.z1 = -1;
+    g.f0 = 0;
+    g.f1 = -1;
+    if (!PyArg_ParseTuple(args, "y*y*ny*dy*|LLLL", &box, &level, &lv, &org, &inv, &dim, &g.z0,
+                          &g.z1, &g.f0, &g.f1)) {
         return NULL;
     }
     if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0) {
@@ -1730,24 +1769,25 @@ si_level_entries(PyObject *self, PyObject *args)
     }
     int64_t total = 0;
     Py_BEGIN_ALLOW_THREADS
-    for (int64_t f = 0; f < g.n; f++) {
-        if (g.level[f] <= g.lv) {
-            int64_t c[6];
-            cells(&g, f, c);
-            total += (c[3] - c[0] + 1) * (c[4] - c[1] + 1) * (c[5] - c[2] + 1);
+    for (int64_t f = g.f0; f < g.f1; f++) {
+        int64_t c[6], zlo, zhi;
+        if (g.level[f] <= g.lv && slab_cells(&g, f, c, &zlo, &zhi)) {
+            total += (c[3] - c[0] + 1) * (c[4] - c[1] + 1) * (zhi - zlo + 1);
         }
     }
     keys = (int64_t *)malloc((size_t)(total ? total : 1) * sizeof(int64_t));
     vals = (int64_t *)malloc((size_t)(total ? total : 1) * sizeof(int64_t));
     ok = keys != NULL && vals != NULL;
     int64_t m = 0;
-    for (int64_t f = 0; ok && f < g.n; f++) {
+    for (int64_t f = g.f0; ok && f < g.f1; f++) {
         if (g.level[f] > g.lv) {
             continue;
         }
-        int64_t finer = g.level[f] < g.lv, c[6];
-        cells(&g, f, c);
-        for (int64_t iz = c[2]; iz <= c[5]; iz++) {
+        int64_t finer = g.level[f] < g.lv, c[6], zlo, zhi;
+        if (!slab_cells(&g, f, c, &zlo, &zhi)) {
+            continue;
+        }
+        for (int64_t iz = zlo; iz <= zhi; iz++) {
             int bz = iz == c[2] ? 4 : 0;
             for (int64_t iy = c[1]; iy <= c[4]; iy++) {
                 int by = iy == c[1] ? 2 : 0;
@@ -1836,8 +1876,12 @@ si_level_entries_dense(PyObject *self, PyObject *args)
              *o_native = NULL;
     int64_t *starts = NULL, *face = NULL;
     uint8_t *corner = NULL, *native = NULL;
-    if (!PyArg_ParseTuple(args, "y*y*ny*dy*w*w*", &box, &level, &lv, &org, &inv, &dim, &cntb,
-                          &markb)) {
+    g.z0 = 0;
+    g.z1 = -1;
+    g.f0 = 0;
+    g.f1 = -1;
+    if (!PyArg_ParseTuple(args, "y*y*ny*dy*w*w*|LLLL", &box, &level, &lv, &org, &inv, &dim, &cntb,
+                          &markb, &g.z0, &g.z1, &g.f0, &g.f1)) {
         return NULL;
     }
     if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0 ||
@@ -1845,7 +1889,7 @@ si_level_entries_dense(PyObject *self, PyObject *args)
         check_len(&markb, 1, 1, &n_mark, "mark") < 0) {
         goto done;
     }
-    if (n_mark != n_cells || g.dims[0] * g.dims[1] * g.dims[2] > n_cells) {
+    if (n_mark != n_cells || g.dims[0] * g.dims[1] * (g.z1 - g.z0) > n_cells) {
         PyErr_SetString(PyExc_ValueError, "level_entries_dense: fewer cells than the grid's");
         goto done;
     }
@@ -1855,16 +1899,18 @@ si_level_entries_dense(PyObject *self, PyObject *args)
     int fits = 1;
     Py_BEGIN_ALLOW_THREADS
     for (int finer = 0; finer < 2 && fits; finer++) {
-        for (int64_t f = 0; f < g.n; f++) {
+        for (int64_t f = g.f0; f < g.f1; f++) {
             if (finer == 0 ? g.level[f] != g.lv : g.level[f] >= g.lv) {
                 continue;
             }
-            int64_t c[6];
-            cells(&g, f, c);
-            for (int64_t iz = c[2]; iz <= c[5]; iz++) {
+            int64_t c[6], zlo, zhi;
+            if (!slab_cells(&g, f, c, &zlo, &zhi)) {
+                continue;
+            }
+            for (int64_t iz = zlo; iz <= zhi; iz++) {
                 for (int64_t iy = c[1]; iy <= c[4]; iy++) {
                     for (int64_t ix = c[0]; ix <= c[3]; ix++) {
-                        int64_t key = ix + g.dims[0] * (iy + g.dims[1] * iz);
+                        int64_t key = ix + g.dims[0] * (iy + g.dims[1] * (iz - g.z0));
                         if (finer == 0) {
                             mark[key] = 1;
                         }
@@ -1915,18 +1961,20 @@ si_level_entries_dense(PyObject *self, PyObject *args)
     }
     starts[n_buckets] = run;
     for (int finer = 0; finer < 2; finer++) {
-        for (int64_t f = 0; f < g.n; f++) {
+        for (int64_t f = g.f0; f < g.f1; f++) {
             if (finer == 0 ? g.level[f] != g.lv : g.level[f] >= g.lv) {
                 continue;
             }
-            int64_t c[6];
-            cells(&g, f, c);
-            for (int64_t iz = c[2]; iz <= c[5]; iz++) {
+            int64_t c[6], zlo, zhi;
+            if (!slab_cells(&g, f, c, &zlo, &zhi)) {
+                continue;
+            }
+            for (int64_t iz = zlo; iz <= zhi; iz++) {
                 int bz = iz == c[2] ? 4 : 0;
                 for (int64_t iy = c[1]; iy <= c[4]; iy++) {
                     int by = iy == c[1] ? 2 : 0;
                     for (int64_t ix = c[0]; ix <= c[3]; ix++) {
-                        int64_t key = ix + g.dims[0] * (iy + g.dims[1] * iz);
+                        int64_t key = ix + g.dims[0] * (iy + g.dims[1] * (iz - g.z0));
                         if (finer == 1 && mark[key] == 0) {
                             continue;
                         }
@@ -1960,24 +2008,23 @@ done:
 static PyObject *
 si_level_pairs(PyObject *self, PyObject *args)
 {
-    Py_buffer stb, fcb, cob, nab, boxb, grpb, idxb, posb, plb, axb, orb;
-    Py_ssize_t b0, b1, n_starts, n_ent, nf;
+    Py_buffer stb, fcb, cob, nab, boxb, grpb, idxb, vtb, axb, orb;
+    Py_ssize_t b0, b1, n_starts, n_ent, nf, nv;
     PyObject *result = NULL, *o_hits = NULL, *o_und = NULL;
     int ok = 1, in_range = 1;
     pairs_t hits = {NULL, 0, 0}, und = {NULL, 0, 0};
     double *lb = NULL;
     int64_t *lf = NULL, *lg = NULL;
     uint8_t *lc = NULL;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*y*y*y*nn", &stb, &fcb, &cob, &nab, &boxb, &grpb,
-                          &idxb, &posb, &plb, &axb, &orb, &b0, &b1)) {
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*y*y*nn", &stb, &fcb, &cob, &nab, &boxb, &grpb,
+                          &idxb, &vtb, &axb, &orb, &b0, &b1)) {
         return NULL;
     }
     if (check_len(&stb, 8, 1, &n_starts, "starts") < 0 || check_len(&fcb, 8, 1, &n_ent, "face") < 0 ||
         check_exact(&cob, n_ent, "corner") < 0 || check_exact(&nab, n_ent, "native") < 0 ||
         check_len(&boxb, 8, 6, &nf, "box") < 0 || check_exact(&grpb, 8 * nf, "grp") < 0 ||
-        check_exact(&idxb, 24 * nf, "idx") < 0 || check_exact(&posb, 72 * nf, "pos") < 0 ||
-        check_exact(&plb, 80 * nf, "planes") < 0 || check_exact(&axb, nf, "axis") < 0 ||
-        check_exact(&orb, nf, "orient") < 0) {
+        check_exact(&idxb, 24 * nf, "idx") < 0 || check_len(&vtb, 8, 3, &nv, "Vt") < 0 ||
+        check_exact(&axb, nf, "axis") < 0 || check_exact(&orb, nf, "orient") < 0) {
         goto done;
     }
     if (b0 < 0 || b1 > n_starts - 1 || b0 > b1) {
@@ -1987,8 +2034,7 @@ si_level_pairs(PyObject *self, PyObject *args)
     const int64_t *starts = (const int64_t *)stb.buf, *face = (const int64_t *)fcb.buf,
                   *grp = (const int64_t *)grpb.buf, *idx = (const int64_t *)idxb.buf;
     const uint8_t *corner = (const uint8_t *)cob.buf, *native = (const uint8_t *)nab.buf;
-    const double *box = (const double *)boxb.buf, *pos = (const double *)posb.buf,
-                 *planes = (const double *)plb.buf;
+    const double *box = (const double *)boxb.buf, *Vt = (const double *)vtb.buf;
     const int8_t *axis = (const int8_t *)axb.buf, *orient = (const int8_t *)orb.buf;
     Py_BEGIN_ALLOW_THREADS
     int64_t big = 0;
@@ -2002,6 +2048,11 @@ si_level_pairs(PyObject *self, PyObject *args)
     }
     if (in_range) {
         in_range = ids_in_range(face + starts[b0], starts[b1] - starts[b0], nf);
+    }
+    for (int64_t e = in_range ? starts[b0] : 0; in_range && e < starts[b1]; e++) {
+        const int64_t *ix = idx + 3 * face[e]; /* the corners narrow reads from Vt */
+        in_range = ix[0] >= 0 && ix[0] < nv && ix[1] >= 0 && ix[1] < nv && ix[2] >= 0 &&
+                   ix[2] < nv;
     }
     if (in_range) {
         lb = (double *)malloc((size_t)(big ? big : 1) * 6 * sizeof(double));
@@ -2036,7 +2087,7 @@ si_level_pairs(PyObject *self, PyObject *args)
                     continue;
                 }
                 int64_t fa = lf[i], fb = lf[j];
-                int r = narrow(fa, fb, idx, pos, planes, axis, orient);
+                int r = narrow(fa, fb, idx, Vt, axis, orient);
                 if (r == 1) {
                     ok = push_pair(&hits, fa, fb);
                 }
@@ -2079,8 +2130,7 @@ done:
     PyBuffer_Release(&boxb);
     PyBuffer_Release(&grpb);
     PyBuffer_Release(&idxb);
-    PyBuffer_Release(&posb);
-    PyBuffer_Release(&plb);
+    PyBuffer_Release(&vtb);
     PyBuffer_Release(&axb);
     PyBuffer_Release(&orb);
     return result;
@@ -2112,15 +2162,17 @@ static PyMethodDef methods[] = {
     {"si_spatial_order", si_spatial_order, METH_VARARGS,
      "= spatial_order(box, orient, origin, inv, dims) -> int64 bytes"},
     {"si_gather_faces", si_gather_faces, METH_VARARGS,
-     "= gather_faces(Vt, F, g, box, ext, axis, orient, perm, cell, t0, t1, idx, pos, fbox,"
-     " planes, fax, fori, grp, lvl)"},
+     "gather_faces(Vb, F, g (F or 0), axis, orient, perm, cell, t0, t1, idx, fbox, fax, fori,"
+     " grp, lvl)"},
     {"si_level_entries", si_level_entries, METH_VARARGS,
-     "= level_entries(box, level, lv, origin, inv, dims) -> 4 bytearrays"},
+     "= level_entries(box, level, lv, origin, inv, dims[, z0, z1, f0, f1]) -> 4 bytearrays"
+     " (the slab of cells z0 <= iz < z1, faces f0..f1-1 only)"},
     {"si_level_entries_dense", si_level_entries_dense, METH_VARARGS,
-     "= level_entries_dense(box, level, lv, origin, inv, dims, cnt, mark) -> 4 bytearrays, ok"},
+     "= level_entries_dense(box, level, lv, origin, inv, dims, cnt, mark[, z0, z1, f0, f1]) -> 4"
+     " bytearrays, ok (cnt, mark: one per cell of the slab)"},
     {"si_level_pairs", si_level_pairs, METH_VARARGS,
-     "= level_pairs(starts, face, corner, native, box, grp, idx, pos, planes, axis, orient,"
-     " b0, b1) -> (hits, undecided) int64 bytes"},
+     "level_pairs(starts, face, corner, native, box, grp, idx, Vt, axis, orient, b0, b1) ->"
+     " (hits, undecided) int64 bytes (corners and plane terms from Vt[idx] per pair)"},
     {NULL, NULL, 0, NULL},
 };
 

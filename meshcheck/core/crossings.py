@@ -47,6 +47,16 @@ def find(
     from meshcheck.core.self_intersections import self_intersecting_pairs
 
     n_units = triangles.shape[0] if unit is None else (int(unit.max()) + 1 if unit.size else 0)
+    if unit is None and rep is None:  # each triangle its own unit: no per-unit arrays needed
+        pairs = self_intersecting_pairs(points, triangles, None)
+        faces = np.unique(pairs)
+        return Crossings(
+            pairs=pairs,
+            weight=np.ones(len(pairs), dtype=np.int64),
+            faces=faces,
+            n_pairs=len(pairs),
+            n_faces=len(faces),
+        )
     if rep is None:
         rep = np.arange(n_units, dtype=np.int64)
     unit_of = np.arange(triangles.shape[0], dtype=np.int64) if unit is None else unit

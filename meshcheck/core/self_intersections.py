@@ -78,8 +78,11 @@ def self_intersecting_pairs(
     V = np.ascontiguousarray(np.asarray(vertices, dtype=np.float64).reshape(-1, 3))
     F = np.ascontiguousarray(np.asarray(faces, dtype=np.int64).reshape(-1, 3))
     n_faces = len(F)
+    kernels = _kernels() if _want_kernels(n_faces, use_kernels) else None
     if group is None:
-        g = np.arange(n_faces, dtype=np.int64)
+        # the C kernels read no group as the face ids themselves (8 bytes a face fewer)
+        compact = getattr(kernels, "compact", False)
+        g = np.arange(0 if compact else n_faces, dtype=np.int64)
     else:
         g = np.ascontiguousarray(np.asarray(group, dtype=np.int64).reshape(-1))
         if len(g) != n_faces:
@@ -87,7 +90,6 @@ def self_intersecting_pairs(
     if n_faces and (F.min() < 0 or F.max() >= len(V)):
         raise ValueError("face index out of range")
     empty = np.zeros((0, 2), dtype=np.int64)
-    kernels = _kernels() if _want_kernels(n_faces, use_kernels) else None
     mesh = _prepare(V, F, g) if kernels is None else _prepare_compiled(V, F, g, kernels)
     if mesh is None:
         return empty
@@ -99,7 +101,9 @@ def self_intersecting_pairs(
             kernel_levels.append(int(level))
         else:
             numpy_levels.append(int(level))
-    if kernel_levels:
+    if kernel_levels and getattr(kernels, "compact", False):
+        found.extend(_slab_pairs(kernels, mesh, kernel_levels))
+    elif kernel_levels:
         assert kernels is not None
         # the levels' (serial) bucketing runs on a thread each for big meshes
         workers = min(len(kernel_levels), _workers()) if len(mesh.box) >= THREADED_FACES else 1
@@ -170,15 +174,15 @@ def self_intersection_summary(pairs: NDArray[Any], n_groups: int) -> tuple[int, 
 
 @dataclass
 class _Mesh:
-    """The faces that take part (renumbered 0..K-1) and what the tests need of them."""
+    """The faces that take part (renumbered 0..K-1) and what the tests need of them.
+
+    The C path keeps no per-face corners or plane terms (152 bytes a face): its kernels
+    compute them from `vt` per candidate pair, and `pos` / `planes` are then computed on
+    first use (`_subset` gives the exact fallback the few faces it needs)."""
 
     idx: IntArray  # (K, 3) vertex indices
-    pos: FloatArray  # (K, 3, 3) vertex positions (power-of-two scaled, exact)
     box: FloatArray  # (K, 6) lo xyz, hi xyz
     boxT: FloatArray  # (6, K) the same, one row per coordinate (for whole-array gathers)
-    planes: FloatArray  # (K, 10) predicates.plane_terms
-    planesT: FloatArray  # (10, K) the same, one row per term
-    posflat: FloatArray  # (3K, 3) pos, row 3f + i = corner i of face f
     axis: NDArray[np.int8]  # (K,) axis dropped by the face's exact 2D projection
     orient: NDArray[np.int8]  # (K,) exact sign of the face's orientation in that projection
     grp: IntArray  # (K,) group id
@@ -186,6 +190,66 @@ class _Mesh:
     origin: FloatArray  # (3,) low corner of all boxes
     upper: FloatArray  # (3,) high corner of all boxes
     cell: float  # cell size of level 0
+    vt: FloatArray  # (V, 3) the vertices the tests use (power-of-two scaled, exact)
+    pos_: FloatArray | None = None  # (K, 3, 3) vt[idx], when kept
+    planes_: FloatArray | None = None  # (K, 10) predicates.plane_terms of pos, when kept
+    z_sorted: bool = False  # faces in order of their box's low-corner cell of level 0
+
+    @property
+    def pos(self) -> FloatArray:
+        """(K, 3, 3) vertex positions."""
+        if self.pos_ is None:
+            self.pos_ = np.ascontiguousarray(self.vt[self.idx])
+        return self.pos_
+
+    @property
+    def posflat(self) -> FloatArray:
+        """(3K, 3) pos, row 3f + i = corner i of face f."""
+        return self.pos.reshape(-1, 3)
+
+    @property
+    def planes(self) -> FloatArray:
+        """(K, 10) predicates.plane_terms (the C kernels compute the same doubles)."""
+        if self.planes_ is None:
+            P = self.pos
+            self.planes_ = np.ascontiguousarray(pr.plane_terms(P[:, 0], P[:, 1], P[:, 2]).packed)
+        return self.planes_
+
+    @property
+    def planesT(self) -> FloatArray:
+        """(10, K) the plane terms, one row per term."""
+        return self.planes.T
+
+
+def _subset(mesh: _Mesh, faces: IntArray) -> _Mesh:
+    """The mesh of these faces only (renumbered 0..len-1), for the exact narrow phase."""
+    box = np.ascontiguousarray(mesh.box[faces])
+    return _Mesh(
+        idx=np.ascontiguousarray(mesh.idx[faces]),
+        box=box,
+        boxT=box.T,
+        axis=mesh.axis[faces],
+        orient=mesh.orient[faces],
+        grp=mesh.grp[faces],
+        level=mesh.level[faces],
+        origin=mesh.origin,
+        upper=mesh.upper,
+        cell=mesh.cell,
+        vt=mesh.vt,
+        pos_=None if mesh.pos_ is None else mesh.pos_[faces],
+        planes_=None if mesh.planes_ is None else mesh.planes_[faces],
+    )
+
+
+def _narrow_pairs(mesh: _Mesh, pairs: IntArray) -> IntArray:
+    """The rows of (n, 2) face pairs that count, by the exact numpy narrow phase (on the
+    faces involved only when the mesh keeps no corners)."""
+    fa, fb = pairs[:, 0], pairs[:, 1]
+    if mesh.pos_ is not None and mesh.planes_ is not None:
+        return pairs[_narrow(mesh, fa, fb)]
+    faces, inv = np.unique(pairs.reshape(-1), return_inverse=True)
+    inv = inv.reshape(-1, 2)
+    return pairs[_narrow(_subset(mesh, faces), inv[:, 0], inv[:, 1])]
 
 
 def _scaled(V: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -294,12 +358,8 @@ def _prepare(V: FloatArray, F: IntArray, g: IntArray) -> _Mesh | None:
         level = np.maximum(np.ceil(np.log2(ext / cell)), 0.0).astype(np.int64)
     return _Mesh(
         idx=np.ascontiguousarray(F),
-        pos=np.ascontiguousarray(P),
         box=np.ascontiguousarray(box),
         boxT=np.ascontiguousarray(box.T),
-        planes=np.ascontiguousarray(planes),
-        planesT=np.ascontiguousarray(planes.T),
-        posflat=np.ascontiguousarray(P).reshape(-1, 3),
         axis=np.ascontiguousarray(axis),
         orient=np.ascontiguousarray(orient),
         grp=np.ascontiguousarray(g),
@@ -307,6 +367,9 @@ def _prepare(V: FloatArray, F: IntArray, g: IntArray) -> _Mesh | None:
         origin=origin,
         upper=upper,
         cell=cell,
+        vt=V,
+        pos_=np.ascontiguousarray(P),
+        planes_=np.ascontiguousarray(planes),
     )
 
 
@@ -338,27 +401,35 @@ def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> 
         perm = kernels.spatial_order(box, orient, origin, inv, np.array(dims, dtype=np.int64))
     else:
         perm = np.flatnonzero(orient != 0)
+    compact = getattr(kernels, "compact", False)
+    if compact:  # the C gather recomputes boxes and extents from Vb: free them first
+        del box, ext
     idx = np.empty((n_ok, 3), dtype=np.int64)
-    pos = np.empty((n_ok, 3, 3), dtype=np.float64)
     fbox = np.empty((n_ok, 6), dtype=np.float64)
-    planes = np.empty((n_ok, 10), dtype=np.float64)
     fax = np.empty(n_ok, dtype=np.int8)
     fori = np.empty(n_ok, dtype=np.int8)
     grp = np.empty(n_ok, dtype=np.int64)
     level = np.empty(n_ok, dtype=np.int64)
-    out = (idx, pos, fbox, planes, fax, fori, grp, level)
-    _in_ranges(
-        n_ok,
-        lambda a, b: kernels.gather_faces(Vt, F, g, box, ext, axis, orient, perm, cell, a, b, *out),
-    )
+    pos = planes = None
+    if compact:  # C: no corners nor plane terms kept
+
+        def gather(a: int, b: int) -> None:
+            kernels.gather_faces(Vb, F, g, axis, orient, perm, cell, a, b, *out)
+
+        out: tuple[Any, ...] = (idx, fbox, fax, fori, grp, level)
+    else:  # numba's kernels read them from arrays
+
+        def gather(a: int, b: int) -> None:
+            kernels.gather_faces(Vt, F, g, box, ext, axis, orient, perm, cell, a, b, *out)
+
+        pos = np.empty((n_ok, 3, 3), dtype=np.float64)
+        planes = np.empty((n_ok, 10), dtype=np.float64)
+        out = (idx, pos, fbox, planes, fax, fori, grp, level)
+    _in_ranges(n_ok, gather)
     return _Mesh(
         idx=idx,
-        pos=pos,
         box=fbox,
-        boxT=fbox.T,  # views: only the exact fallback on a few pairs reads them
-        planes=planes,
-        planesT=planes.T,
-        posflat=pos.reshape(-1, 3),
+        boxT=fbox.T,  # a view: only the exact fallback on a few pairs reads it
         axis=fax,
         orient=fori,
         grp=grp,
@@ -366,6 +437,10 @@ def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> 
         origin=origin,
         upper=upper,
         cell=cell,
+        vt=Vt,
+        pos_=pos,
+        planes_=planes,
+        z_sorted=linear,
     )
 
 
@@ -971,15 +1046,27 @@ def _c_adapter(c: ModuleType) -> Any:
         return np.frombuffer(k, dtype=np.int64), np.frombuffer(v, dtype=np.int64)
 
     def gather_faces(*args: Any) -> None:
-        c.si_gather_faces(*args[:8], float(args[8]), *args[9:])
+        c.si_gather_faces(*args[:6], float(args[6]), *args[7:])
 
-    def level_entries(box: Any, level: Any, lv: int, origin: Any, inv: float, dims: Any) -> Any:
-        return entries(c.si_level_entries(box, level, int(lv), origin, float(inv), dims))
+    def level_entries(
+        box: Any, level: Any, lv: int, origin: Any, inv: float, dims: Any, *slab: int
+    ) -> Any:
+        return entries(c.si_level_entries(box, level, int(lv), origin, float(inv), dims, *slab))
 
     def level_entries_dense(
-        box: Any, level: Any, lv: int, origin: Any, inv: float, dims: Any, cnt: Any, mark: Any
+        box: Any,
+        level: Any,
+        lv: int,
+        origin: Any,
+        inv: float,
+        dims: Any,
+        cnt: Any,
+        mark: Any,
+        *slab: int,
     ) -> Any:
-        raw = c.si_level_entries_dense(box, level, int(lv), origin, float(inv), dims, cnt, mark)
+        raw = c.si_level_entries_dense(
+            box, level, int(lv), origin, float(inv), dims, cnt, mark, *slab
+        )
         return (*entries(raw), raw[4])
 
     def level_pairs(*args: Any) -> tuple[IntArray, IntArray]:
@@ -990,6 +1077,7 @@ def _c_adapter(c: ModuleType) -> Any:
         )
 
     return SimpleNamespace(
+        compact=True,  # gather_faces keeps no corners: level_pairs reads Vt
         face_filter=c.si_face_filter,
         box_stats=box_stats,
         sort_pairs=sort_pairs,
@@ -1095,8 +1183,95 @@ def _kernel_pairs(kernels: Any, mesh: _Mesh, grid: tuple[Any, ...]) -> list[IntA
     out: list[IntArray] = []
     for hits, undecided in results:
         out.append(hits)
-        if len(undecided):
-            for s in range(0, len(undecided), CHUNK_PAIRS):
-                u = undecided[s : s + CHUNK_PAIRS]
-                out.append(u[_narrow(mesh, u[:, 0], u[:, 1])])
+        out.extend(_undecided_pairs(mesh, undecided))
     return out
+
+
+def _undecided_pairs(mesh: _Mesh, undecided: IntArray) -> list[IntArray]:
+    """The pairs the filters left undecided that count, decided exactly (numpy)."""
+    return [
+        _narrow_pairs(mesh, undecided[s : s + CHUNK_PAIRS])
+        for s in range(0, len(undecided), CHUNK_PAIRS)
+    ]
+
+
+#: native faces per slab of cells (the C path's grid is bucketed one z-slab at a time)
+SLAB_FACES = 1 << 18
+#: cells per slab bucketed by a counting sort (4 + 1 bytes a cell), else by a radix sort
+SLAB_CELLS = 1 << 22
+#: levels with this many native faces are cut into at least this many slabs per thread
+SLABS_PER_WORKER = 4
+#: a face's box spans at most 3 cells of its level per axis (level = ceil(log2(extent /
+#: cell)), up to rounding): faces whose low cell is this many cells below a slab miss it
+SLAB_MARGIN = 4
+
+
+def _slabs(mesh: _Mesh, level: int, n_native: int, workers: int) -> list[tuple[int, ...]]:
+    """(z0, z1, f0, f1) of the slabs of one level: cells z0 <= iz < z1, and the faces that
+    may have cells there (all of them unless the faces are in z order)."""
+    _, dims, _ = _grid(mesh, level)
+    layer = dims[0] * dims[1]
+    n_slabs = max(-(-n_native // SLAB_FACES), -(-layer * dims[2] // SLAB_CELLS))
+    if workers > 1 and n_native >= THREADED_ENTRIES // 4:
+        n_slabs = max(n_slabs, SLABS_PER_WORKER * workers)
+    n_slabs = max(1, min(n_slabs, dims[2]))
+    cuts = [dims[2] * k // n_slabs for k in range(n_slabs + 1)]
+    n = len(mesh.box)
+    if not mesh.z_sorted or n_slabs == 1:
+        return [(z0, z1, 0, n) for z0, z1 in itertools.pairwise(cuts)]
+    import bisect
+    import math
+
+    o, inv = float(mesh.origin[2]), _grid(mesh, level)[0]
+    zlo = mesh.box[:, 2]
+
+    def first(z: int) -> int:  # the first face whose low cell (of this level) is >= z
+        return bisect.bisect_left(range(n), True, key=lambda f: math.floor((zlo[f] - o) * inv) >= z)
+
+    return [(z0, z1, first(z0 - SLAB_MARGIN), first(z1)) for z0, z1 in itertools.pairwise(cuts)]
+
+
+def _slab_pairs(kernels: Any, mesh: _Mesh, levels: list[int]) -> list[IntArray]:
+    """Pairs of these levels through the C kernels, one z-slab of cells at a time (a pair is
+    looked for in one cell, so in one slab): the buckets of a few slabs only are held at
+    once, however big the mesh. The slabs run on a few threads."""
+    workers = _workers() if len(mesh.box) >= THREADED_FACES else 1
+    counts = np.bincount(mesh.level)
+    tasks = [(lv, *slab) for lv in levels for slab in _slabs(mesh, lv, int(counts[lv]), workers)]
+
+    def run(task: tuple[int, ...]) -> tuple[IntArray, IntArray]:
+        lv, z0, z1, f0, f1 = task
+        inv, dims, _ = _grid(mesh, lv)
+        grid = (mesh.box, mesh.level, lv, mesh.origin, inv, np.array(dims, dtype=np.int64))
+        n_cells = dims[0] * dims[1] * (z1 - z0)
+        ok = False
+        if n_cells <= SLAB_CELLS:
+            cnt = np.zeros(n_cells, dtype=np.int32)
+            mark = np.zeros(n_cells, dtype=np.uint8)
+            raw = kernels.level_entries_dense(*grid, cnt, mark, z0, z1, f0, f1)
+            del cnt, mark
+            starts, face, corner, native, ok = raw
+        if not ok:
+            starts, face, corner, native = kernels.level_entries(*grid, z0, z1, f0, f1)
+        n_buckets = len(starts) - 1
+        if n_buckets <= 0:
+            return _EMPTY, _EMPTY
+        args = (starts, face, corner, native, mesh.box, mesh.grp, mesh.idx, mesh.vt)
+        return kernels.level_pairs(*args, mesh.axis, mesh.orient, 0, n_buckets)
+
+    def threaded() -> list[tuple[IntArray, IntArray]]:
+        with ThreadPoolExecutor(workers) as pool:
+            return list(pool.map(run, tasks))
+
+    if workers > 1 and len(tasks) > 1:
+        results = _threads_or_serial(threaded, lambda: [run(t) for t in tasks])
+    else:
+        results = [run(t) for t in tasks]
+    out: list[IntArray] = []
+    for hits, undecided in results:
+        out.append(hits)
+        out.extend(_undecided_pairs(mesh, undecided))
+    return out
+
+
+_EMPTY = np.zeros((0, 2), dtype=np.int64)

@@ -5,6 +5,7 @@ uses edge/face orientation tests and separating axes)."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import random
@@ -717,3 +718,38 @@ def test_compiled_fallbacks_and_threads_same_answer(monkeypatch):
     want = np.sort(np.argsort(perm)[base], axis=1)
     want = want[np.lexsort(want.T[::-1])]
     np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.skipif(si._c_kernels() is None, reason="no C kernels")
+@pytest.mark.parametrize("cells", [1 << 22, 1])
+def test_c_slabs_same_answer(cells, monkeypatch):
+    """The C path buckets each level one z-slab of cells at a time, on the faces that may
+    reach the slab: many small slabs (dense or radix-sorted), on threads, with or without
+    the faces in z order, find exactly the numpy path's pairs."""
+    monkeypatch.setenv("MESHCHECK_KERNELS", "c")
+    P, F = _torus(40, 20)
+    Q, G = _torus(40, 20, shift=(0.5, 0.25, 0.125))
+    giant = np.array([(-5, -5, 0.3), (6, -4, 0.3), (-4, 6, 0.3)])
+    V = np.vstack([P, Q, giant])
+    FF = np.vstack([F, G + len(P), [[len(P) + len(Q) + k for k in range(3)]]])
+    base = self_intersecting_pairs(V, FF, use_kernels=False)
+    assert len(base) > 0
+    monkeypatch.setattr(si, "SLAB_FACES", 16)
+    monkeypatch.setattr(si, "SLAB_CELLS", cells)  # 1: every slab radix-sorted
+    prepare = si._prepare_compiled
+    for threads in (False, True):
+        if threads:
+            monkeypatch.setattr(si, "THREADED_FACES", 10)
+            monkeypatch.setattr(si, "THREADED_ENTRIES", 10)
+            monkeypatch.setattr(si, "_workers", lambda: 3)
+        mesh = prepare(V, FF, np.zeros(0, np.int64), si._c_kernels())
+        assert mesh is not None and mesh.z_sorted and mesh.pos_ is None
+        slabs = si._slabs(mesh, 0, int((mesh.level == 0).sum()), 1)
+        assert len(slabs) > 1 and any(f1 - f0 < len(mesh.box) for _, _, f0, f1 in slabs)
+        np.testing.assert_array_equal(self_intersecting_pairs(V, FF, use_kernels=True), base)
+        # faces not in z order: every slab reads all faces
+        monkeypatch.setattr(
+            si, "_prepare_compiled", lambda *a: dataclasses.replace(prepare(*a), z_sorted=False)
+        )
+        np.testing.assert_array_equal(self_intersecting_pairs(V, FF, use_kernels=True), base)
+        monkeypatch.setattr(si, "_prepare_compiled", prepare)
