@@ -1600,83 +1600,37 @@ done:
     return result;
 }
 
-/* gather_faces: rows t0..t1-1 of the prepared mesh (face perm[t] of the input): its vertex
- * indices, box (recomputed from Vb as face_filter computed it), axis, orientation, group
- * (perm[t] itself when g is empty) and level. The corners and plane terms are not stored:
- * level_pairs computes them from Vt per pair. */
+/* face_levels(ext f64 (n), orient i8 (n), cell): each face's grid level, written over its
+ * extent as int64 (the same buffer): ceil(log2(ext / cell)) clipped at 0, as gather_faces
+ * computes it, and `none` for the faces that take no part (orient 0) */
 static PyObject *
-si_gather_faces(PyObject *self, PyObject *args)
+si_face_levels(PyObject *self, PyObject *args)
 {
-    Py_buffer vt, fb, gb, axb, orib, permb, idxb, fboxb, faxb, forib, grpb, lvlb;
+    Py_buffer extb, orib;
     double cell;
-    Py_ssize_t t0, t1, nv, nf, nout, ng, nperm;
-    int in_range = 1;
-    PyObject *result = NULL;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*dnnw*w*w*w*w*w*", &vt, &fb, &gb, &axb, &orib,
-                          &permb, &cell, &t0, &t1, &idxb, &fboxb, &faxb, &forib, &grpb, &lvlb)) {
+    long long none;
+    Py_ssize_t n;
+    if (!PyArg_ParseTuple(args, "w*y*dL", &extb, &orib, &cell, &none)) {
         return NULL;
     }
-    if (check_len(&vt, 8, 3, &nv, "Vb") < 0 || check_len(&fb, 8, 3, &nf, "F") < 0 ||
-        check_len(&gb, 8, 1, &ng, "g") < 0 || check_exact(&axb, nf, "axis") < 0 ||
-        check_exact(&orib, nf, "orient") < 0 || check_len(&permb, 8, 1, &nperm, "perm") < 0 ||
-        check_len(&idxb, 8, 3, &nout, "idx") < 0 || check_exact(&fboxb, 48 * nout, "fbox") < 0 ||
-        check_exact(&faxb, nout, "fax") < 0 || check_exact(&forib, nout, "fori") < 0 ||
-        check_exact(&grpb, 8 * nout, "grp") < 0 || check_exact(&lvlb, 8 * nout, "lvl") < 0) {
+    PyObject *result = NULL;
+    if (check_len(&extb, 8, 1, &n, "ext") < 0 || check_exact(&orib, n, "orient") < 0) {
         goto done;
     }
-    if ((ng != nf && ng != 0) || nperm != nout || t0 < 0 || t1 > nout || t0 > t1) {
-        PyErr_SetString(PyExc_ValueError, "gather_faces: inconsistent sizes");
-        goto done;
-    }
-    const double *Vb = (const double *)vt.buf;
-    const int64_t *F = (const int64_t *)fb.buf, *g = (const int64_t *)gb.buf,
-                  *perm = (const int64_t *)permb.buf;
-    const int8_t *axis = (const int8_t *)axb.buf, *orient = (const int8_t *)orib.buf;
-    int64_t *idx = (int64_t *)idxb.buf, *grp = (int64_t *)grpb.buf, *lvl = (int64_t *)lvlb.buf;
-    double *fbox = (double *)fboxb.buf;
-    int8_t *fax = (int8_t *)faxb.buf, *fori = (int8_t *)forib.buf;
+    double *ext = (double *)extb.buf;
+    int64_t *lvl = (int64_t *)extb.buf;
+    const int8_t *orient = (const int8_t *)orib.buf;
     Py_BEGIN_ALLOW_THREADS
-    in_range = ids_in_range(perm + t0, t1 - t0, nf);
-    for (Py_ssize_t t = t0; in_range && t < t1; t++) {
-        int64_t f = perm[t];
-        for (int i = 0; i < 3; i++) {
-            int64_t v = F[3 * f + i];
-            if (v < 0 || v >= nv) {
-                in_range = 0;
-                break;
-            }
-            idx[3 * t + i] = v;
-        }
-        if (!in_range) {
-            break;
-        }
-        double ext = face_box(Vb, idx[3 * t], idx[3 * t + 1], idx[3 * t + 2], fbox + 6 * t);
-        fax[t] = axis[f];
-        fori[t] = orient[f];
-        grp[t] = ng ? g[f] : f;
-        double q = ext / cell;
-        lvl[t] = q > 1.0 ? (int64_t)ceil(log2(q)) : 0;
+    for (Py_ssize_t f = 0; f < n; f++) {
+        double q = ext[f] / cell;
+        lvl[f] = orient[f] == 0 ? (int64_t)none : (q > 1.0 ? (int64_t)ceil(log2(q)) : 0);
     }
     Py_END_ALLOW_THREADS
-    if (!in_range) {
-        out_of_range("gather_faces");
-        goto done;
-    }
     result = Py_None;
     Py_INCREF(result);
 done:
-    PyBuffer_Release(&vt);
-    PyBuffer_Release(&fb);
-    PyBuffer_Release(&gb);
-    PyBuffer_Release(&axb);
+    PyBuffer_Release(&extb);
     PyBuffer_Release(&orib);
-    PyBuffer_Release(&permb);
-    PyBuffer_Release(&idxb);
-    PyBuffer_Release(&fboxb);
-    PyBuffer_Release(&faxb);
-    PyBuffer_Release(&forib);
-    PyBuffer_Release(&grpb);
-    PyBuffer_Release(&lvlb);
     return result;
 }
 
@@ -1689,7 +1643,6 @@ typedef struct {
     double origin[3], inv;
     int64_t dims[3];
     int64_t z0, z1; /* the slab of cells iz in [z0, z1) (all: 0, dims[2]) */
-    int64_t f0, f1; /* the faces that may have cells there (all: 0, n) */
 } grid_t;
 
 static inline void
@@ -1721,10 +1674,7 @@ parse_grid(grid_t *g, Py_buffer *box, Py_buffer *level, Py_ssize_t lv, Py_buffer
     if (g->z1 < 0) {
         g->z1 = g->dims[2];
     }
-    if (g->f1 < 0) {
-        g->f1 = n;
-    }
-    if (g->z0 < 0 || g->z0 > g->z1 || g->f0 < 0 || g->f0 > g->f1 || g->f1 > n) {
+    if (g->z0 < 0 || g->z0 > g->z1) {
         PyErr_SetString(PyExc_ValueError, "grid: bad slab");
         return -1;
     }
@@ -1758,10 +1708,8 @@ si_level_entries(PyObject *self, PyObject *args)
     uint8_t *corner = NULL, *native = NULL;
     g.z0 = 0;
     g.z1 = -1;
-    g.f0 = 0;
-    g.f1 = -1;
-    if (!PyArg_ParseTuple(args, "y*y*ny*dy*|LLLL", &box, &level, &lv, &org, &inv, &dim, &g.z0,
-                          &g.z1, &g.f0, &g.f1)) {
+    if (!PyArg_ParseTuple(args, "y*y*ny*dy*|LL", &box, &level, &lv, &org, &inv, &dim, &g.z0,
+                          &g.z1)) {
         return NULL;
     }
     if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0) {
@@ -1769,7 +1717,7 @@ si_level_entries(PyObject *self, PyObject *args)
     }
     int64_t total = 0;
     Py_BEGIN_ALLOW_THREADS
-    for (int64_t f = g.f0; f < g.f1; f++) {
+    for (int64_t f = 0; f < g.n; f++) {
         int64_t c[6], zlo, zhi;
         if (g.level[f] <= g.lv && slab_cells(&g, f, c, &zlo, &zhi)) {
             total += (c[3] - c[0] + 1) * (c[4] - c[1] + 1) * (zhi - zlo + 1);
@@ -1779,7 +1727,7 @@ si_level_entries(PyObject *self, PyObject *args)
     vals = (int64_t *)malloc((size_t)(total ? total : 1) * sizeof(int64_t));
     ok = keys != NULL && vals != NULL;
     int64_t m = 0;
-    for (int64_t f = g.f0; ok && f < g.f1; f++) {
+    for (int64_t f = 0; ok && f < g.n; f++) {
         if (g.level[f] > g.lv) {
             continue;
         }
@@ -1878,10 +1826,8 @@ si_level_entries_dense(PyObject *self, PyObject *args)
     uint8_t *corner = NULL, *native = NULL;
     g.z0 = 0;
     g.z1 = -1;
-    g.f0 = 0;
-    g.f1 = -1;
-    if (!PyArg_ParseTuple(args, "y*y*ny*dy*w*w*|LLLL", &box, &level, &lv, &org, &inv, &dim, &cntb,
-                          &markb, &g.z0, &g.z1, &g.f0, &g.f1)) {
+    if (!PyArg_ParseTuple(args, "y*y*ny*dy*w*w*|LL", &box, &level, &lv, &org, &inv, &dim, &cntb,
+                          &markb, &g.z0, &g.z1)) {
         return NULL;
     }
     if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0 ||
@@ -1899,7 +1845,7 @@ si_level_entries_dense(PyObject *self, PyObject *args)
     int fits = 1;
     Py_BEGIN_ALLOW_THREADS
     for (int finer = 0; finer < 2 && fits; finer++) {
-        for (int64_t f = g.f0; f < g.f1; f++) {
+        for (int64_t f = 0; f < g.n; f++) {
             if (finer == 0 ? g.level[f] != g.lv : g.level[f] >= g.lv) {
                 continue;
             }
@@ -1961,7 +1907,7 @@ si_level_entries_dense(PyObject *self, PyObject *args)
     }
     starts[n_buckets] = run;
     for (int finer = 0; finer < 2; finer++) {
-        for (int64_t f = g.f0; f < g.f1; f++) {
+        for (int64_t f = 0; f < g.n; f++) {
             if (finer == 0 ? g.level[f] != g.lv : g.level[f] >= g.lv) {
                 continue;
             }
@@ -2022,7 +1968,8 @@ si_level_pairs(PyObject *self, PyObject *args)
     }
     if (check_len(&stb, 8, 1, &n_starts, "starts") < 0 || check_len(&fcb, 8, 1, &n_ent, "face") < 0 ||
         check_exact(&cob, n_ent, "corner") < 0 || check_exact(&nab, n_ent, "native") < 0 ||
-        check_len(&boxb, 8, 6, &nf, "box") < 0 || check_exact(&grpb, 8 * nf, "grp") < 0 ||
+        check_len(&boxb, 8, 6, &nf, "box") < 0 ||
+        (grpb.len != 0 && check_exact(&grpb, 8 * nf, "grp") < 0) ||
         check_exact(&idxb, 24 * nf, "idx") < 0 || check_len(&vtb, 8, 3, &nv, "Vt") < 0 ||
         check_exact(&axb, nf, "axis") < 0 || check_exact(&orb, nf, "orient") < 0) {
         goto done;
@@ -2066,7 +2013,7 @@ si_level_pairs(PyObject *self, PyObject *args)
         for (int64_t t = 0; t < m; t++) {
             int64_t f = face[s + t];
             lf[t] = f;
-            lg[t] = grp[f];
+            lg[t] = grpb.len ? grp[f] : f;
             lc[t] = corner[s + t];
             memcpy(lb + 6 * t, box + 6 * f, 6 * sizeof(double));
         }
@@ -2161,17 +2108,17 @@ static PyMethodDef methods[] = {
      "= sort_pairs(keys, vals) -> (keys, vals) int64 bytes, stably by key"},
     {"si_spatial_order", si_spatial_order, METH_VARARGS,
      "= spatial_order(box, orient, origin, inv, dims) -> int64 bytes"},
-    {"si_gather_faces", si_gather_faces, METH_VARARGS,
-     "gather_faces(Vb, F, g (F or 0), axis, orient, perm, cell, t0, t1, idx, fbox, fax, fori,"
-     " grp, lvl)"},
+    {"si_face_levels", si_face_levels, METH_VARARGS,
+     "face_levels(ext f64 -> level i64 in place, orient, cell, none)"},
     {"si_level_entries", si_level_entries, METH_VARARGS,
-     "= level_entries(box, level, lv, origin, inv, dims[, z0, z1, f0, f1]) -> 4 bytearrays"
-     " (the slab of cells z0 <= iz < z1, faces f0..f1-1 only)"},
+     "= level_entries(box, level, lv, origin, inv, dims[, z0, z1]) -> 4 bytearrays"
+     " (the slab of cells z0 <= iz < z1 only)"},
     {"si_level_entries_dense", si_level_entries_dense, METH_VARARGS,
-     "= level_entries_dense(box, level, lv, origin, inv, dims, cnt, mark[, z0, z1, f0, f1]) -> 4"
+     "= level_entries_dense(box, level, lv, origin, inv, dims, cnt, mark[, z0, z1]) -> 4"
      " bytearrays, ok (cnt, mark: one per cell of the slab)"},
     {"si_level_pairs", si_level_pairs, METH_VARARGS,
-     "level_pairs(starts, face, corner, native, box, grp, idx, Vt, axis, orient, b0, b1) ->"
+     "level_pairs(starts, face, corner, native, box, grp (or empty: the face ids), idx, Vt,"
+     " axis, orient, b0, b1) ->"
      " (hits, undecided) int64 bytes (corners and plane terms from Vt[idx] per pair)"},
     {NULL, NULL, 0, NULL},
 };

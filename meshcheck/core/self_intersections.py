@@ -53,6 +53,8 @@ CHUNK_FACES = 1 << 18
 CELL_QUANTILE = 0.9
 #: the finest cells are at least this fraction of the mesh's extent (keeps cell ids in int64)
 MIN_CELL_FRACTION = 2.0**-40
+#: the level of the faces that take no part (above any: boxes span at most 2^40 cells)
+NO_LEVEL = 63
 
 _H1 = np.uint64(0x9E3779B97F4A7C15)
 _H2 = np.uint64(0xC2B2AE3D27D4EB4F)
@@ -96,7 +98,7 @@ def self_intersecting_pairs(
     found: list[IntArray] = []
     numpy_levels: list[int] = []
     kernel_levels: list[int] = []
-    for level in np.flatnonzero(np.bincount(mesh.level)):
+    for level in np.flatnonzero(np.bincount(mesh.level)[:NO_LEVEL]):
         if kernels is not None and _grid(mesh, int(level))[2]:
             kernel_levels.append(int(level))
         else:
@@ -126,7 +128,9 @@ def self_intersecting_pairs(
         found.extend(serial() if workers == 1 else _threads_or_serial(threaded, serial))
     found.extend(_numpy_levels(mesh, numpy_levels))
     pairs = np.concatenate(found) if found else empty
-    return _group_pairs(mesh.grp[pairs[:, 0]], mesh.grp[pairs[:, 1]])
+    if mesh.grp_ is None:
+        return _group_pairs(pairs[:, 0], pairs[:, 1])
+    return _group_pairs(mesh.grp_[pairs[:, 0]], mesh.grp_[pairs[:, 1]])
 
 
 def _numpy_levels(mesh: _Mesh, levels: list[int]) -> Iterator[IntArray]:
@@ -185,15 +189,21 @@ class _Mesh:
     boxT: FloatArray  # (6, K) the same, one row per coordinate (for whole-array gathers)
     axis: NDArray[np.int8]  # (K,) axis dropped by the face's exact 2D projection
     orient: NDArray[np.int8]  # (K,) exact sign of the face's orientation in that projection
-    grp: IntArray  # (K,) group id
-    level: IntArray  # (K,) grid level
+    grp_: IntArray | None  # (K,) group id (None: the face ids themselves)
+    level: IntArray  # (K,) grid level (NO_LEVEL: takes no part)
     origin: FloatArray  # (3,) low corner of all boxes
     upper: FloatArray  # (3,) high corner of all boxes
     cell: float  # cell size of level 0
     vt: FloatArray  # (V, 3) the vertices the tests use (power-of-two scaled, exact)
     pos_: FloatArray | None = None  # (K, 3, 3) vt[idx], when kept
     planes_: FloatArray | None = None  # (K, 10) predicates.plane_terms of pos, when kept
-    z_sorted: bool = False  # faces in order of their box's low-corner cell of level 0
+
+    @property
+    def grp(self) -> IntArray:
+        """(K,) group id."""
+        if self.grp_ is None:
+            self.grp_ = np.arange(len(self.idx), dtype=np.int64)
+        return self.grp_
 
     @property
     def pos(self) -> FloatArray:
@@ -230,7 +240,7 @@ def _subset(mesh: _Mesh, faces: IntArray) -> _Mesh:
         boxT=box.T,
         axis=mesh.axis[faces],
         orient=mesh.orient[faces],
-        grp=mesh.grp[faces],
+        grp_=faces if mesh.grp_ is None else mesh.grp_[faces],
         level=mesh.level[faces],
         origin=mesh.origin,
         upper=mesh.upper,
@@ -362,7 +372,7 @@ def _prepare(V: FloatArray, F: IntArray, g: IntArray) -> _Mesh | None:
         boxT=np.ascontiguousarray(box.T),
         axis=np.ascontiguousarray(axis),
         orient=np.ascontiguousarray(orient),
-        grp=np.ascontiguousarray(g),
+        grp_=np.ascontiguousarray(g),
         level=level,
         origin=origin,
         upper=upper,
@@ -396,43 +406,50 @@ def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> 
     if n_ok < 2:
         return None
     cell = _cell_size(ext if n_ok == n else ext[orient != 0], float((upper - origin).max()))
+    if getattr(kernels, "compact", False):
+        # C: the faces as given, in place (big meshes' faces come in spatial order from the
+        # runner), with the filter's boxes and signs; the faces without area take no level
+        level = ext.view(np.int64)
+        kernels.face_levels(ext, orient, cell, NO_LEVEL)
+        del ext
+        return _Mesh(
+            idx=F,
+            box=box,
+            boxT=box.T,  # a view: only the numpy broad phase reads it
+            axis=axis,
+            orient=orient,
+            grp_=g if len(g) else None,
+            level=level,
+            origin=origin,
+            upper=upper,
+            cell=cell,
+            vt=Vt,
+        )
     inv, dims, linear = _grid_of(origin, upper, cell)
     if linear:
         perm = kernels.spatial_order(box, orient, origin, inv, np.array(dims, dtype=np.int64))
     else:
         perm = np.flatnonzero(orient != 0)
-    compact = getattr(kernels, "compact", False)
-    if compact:  # the C gather recomputes boxes and extents from Vb: free them first
-        del box, ext
     idx = np.empty((n_ok, 3), dtype=np.int64)
     fbox = np.empty((n_ok, 6), dtype=np.float64)
     fax = np.empty(n_ok, dtype=np.int8)
     fori = np.empty(n_ok, dtype=np.int8)
     grp = np.empty(n_ok, dtype=np.int64)
     level = np.empty(n_ok, dtype=np.int64)
-    pos = planes = None
-    if compact:  # C: no corners nor plane terms kept
-
-        def gather(a: int, b: int) -> None:
-            kernels.gather_faces(Vb, F, g, axis, orient, perm, cell, a, b, *out)
-
-        out: tuple[Any, ...] = (idx, fbox, fax, fori, grp, level)
-    else:  # numba's kernels read them from arrays
-
-        def gather(a: int, b: int) -> None:
-            kernels.gather_faces(Vt, F, g, box, ext, axis, orient, perm, cell, a, b, *out)
-
-        pos = np.empty((n_ok, 3, 3), dtype=np.float64)
-        planes = np.empty((n_ok, 10), dtype=np.float64)
-        out = (idx, pos, fbox, planes, fax, fori, grp, level)
-    _in_ranges(n_ok, gather)
+    pos = np.empty((n_ok, 3, 3), dtype=np.float64)
+    planes = np.empty((n_ok, 10), dtype=np.float64)
+    out = (idx, pos, fbox, planes, fax, fori, grp, level)
+    _in_ranges(
+        n_ok,
+        lambda a, b: kernels.gather_faces(Vt, F, g, box, ext, axis, orient, perm, cell, a, b, *out),
+    )
     return _Mesh(
         idx=idx,
         box=fbox,
         boxT=fbox.T,  # a view: only the exact fallback on a few pairs reads it
         axis=fax,
         orient=fori,
-        grp=grp,
+        grp_=grp,
         level=level,
         origin=origin,
         upper=upper,
@@ -440,7 +457,6 @@ def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> 
         vt=Vt,
         pos_=pos,
         planes_=planes,
-        z_sorted=linear,
     )
 
 
@@ -1045,8 +1061,8 @@ def _c_adapter(c: ModuleType) -> Any:
         k, v = c.si_sort_pairs(np.ascontiguousarray(keys, np.int64), np.ascontiguousarray(vals))
         return np.frombuffer(k, dtype=np.int64), np.frombuffer(v, dtype=np.int64)
 
-    def gather_faces(*args: Any) -> None:
-        c.si_gather_faces(*args[:6], float(args[6]), *args[7:])
+    def face_levels(ext: FloatArray, orient: Any, cell: float, none: int) -> None:
+        c.si_face_levels(ext, orient, float(cell), int(none))
 
     def level_entries(
         box: Any, level: Any, lv: int, origin: Any, inv: float, dims: Any, *slab: int
@@ -1077,12 +1093,12 @@ def _c_adapter(c: ModuleType) -> Any:
         )
 
     return SimpleNamespace(
-        compact=True,  # gather_faces keeps no corners: level_pairs reads Vt
+        compact=True,  # faces in place, no corners kept: level_pairs reads Vt
         face_filter=c.si_face_filter,
         box_stats=box_stats,
         sort_pairs=sort_pairs,
         spatial_order=spatial_order,
-        gather_faces=gather_faces,
+        face_levels=face_levels,
         level_entries=level_entries,
         level_entries_dense=level_entries_dense,
         level_pairs=level_pairs,
@@ -1196,39 +1212,22 @@ def _undecided_pairs(mesh: _Mesh, undecided: IntArray) -> list[IntArray]:
 
 
 #: native faces per slab of cells (the C path's grid is bucketed one z-slab at a time)
-SLAB_FACES = 1 << 18
+SLAB_FACES = 1 << 19
 #: cells per slab bucketed by a counting sort (4 + 1 bytes a cell), else by a radix sort
 SLAB_CELLS = 1 << 22
 #: levels with this many native faces are cut into at least this many slabs per thread
 SLABS_PER_WORKER = 4
-#: a face's box spans at most 3 cells of its level per axis (level = ceil(log2(extent /
-#: cell)), up to rounding): faces whose low cell is this many cells below a slab miss it
-SLAB_MARGIN = 4
 
 
-def _slabs(mesh: _Mesh, level: int, n_native: int, workers: int) -> list[tuple[int, ...]]:
-    """(z0, z1, f0, f1) of the slabs of one level: cells z0 <= iz < z1, and the faces that
-    may have cells there (all of them unless the faces are in z order)."""
+def _slabs(mesh: _Mesh, level: int, n_native: int, workers: int) -> list[tuple[int, int]]:
+    """(z0, z1) of the slabs of one level: the cells z0 <= iz < z1."""
     _, dims, _ = _grid(mesh, level)
-    layer = dims[0] * dims[1]
-    n_slabs = max(-(-n_native // SLAB_FACES), -(-layer * dims[2] // SLAB_CELLS))
+    n_slabs = max(-(-n_native // SLAB_FACES), -(-dims[0] * dims[1] * dims[2] // SLAB_CELLS))
     if workers > 1 and n_native >= THREADED_ENTRIES // 4:
         n_slabs = max(n_slabs, SLABS_PER_WORKER * workers)
     n_slabs = max(1, min(n_slabs, dims[2]))
     cuts = [dims[2] * k // n_slabs for k in range(n_slabs + 1)]
-    n = len(mesh.box)
-    if not mesh.z_sorted or n_slabs == 1:
-        return [(z0, z1, 0, n) for z0, z1 in itertools.pairwise(cuts)]
-    import bisect
-    import math
-
-    o, inv = float(mesh.origin[2]), _grid(mesh, level)[0]
-    zlo = mesh.box[:, 2]
-
-    def first(z: int) -> int:  # the first face whose low cell (of this level) is >= z
-        return bisect.bisect_left(range(n), True, key=lambda f: math.floor((zlo[f] - o) * inv) >= z)
-
-    return [(z0, z1, first(z0 - SLAB_MARGIN), first(z1)) for z0, z1 in itertools.pairwise(cuts)]
+    return list(itertools.pairwise(cuts))
 
 
 def _slab_pairs(kernels: Any, mesh: _Mesh, levels: list[int]) -> list[IntArray]:
@@ -1240,7 +1239,7 @@ def _slab_pairs(kernels: Any, mesh: _Mesh, levels: list[int]) -> list[IntArray]:
     tasks = [(lv, *slab) for lv in levels for slab in _slabs(mesh, lv, int(counts[lv]), workers)]
 
     def run(task: tuple[int, ...]) -> tuple[IntArray, IntArray]:
-        lv, z0, z1, f0, f1 = task
+        lv, z0, z1 = task
         inv, dims, _ = _grid(mesh, lv)
         grid = (mesh.box, mesh.level, lv, mesh.origin, inv, np.array(dims, dtype=np.int64))
         n_cells = dims[0] * dims[1] * (z1 - z0)
@@ -1248,15 +1247,16 @@ def _slab_pairs(kernels: Any, mesh: _Mesh, levels: list[int]) -> list[IntArray]:
         if n_cells <= SLAB_CELLS:
             cnt = np.zeros(n_cells, dtype=np.int32)
             mark = np.zeros(n_cells, dtype=np.uint8)
-            raw = kernels.level_entries_dense(*grid, cnt, mark, z0, z1, f0, f1)
+            raw = kernels.level_entries_dense(*grid, cnt, mark, z0, z1)
             del cnt, mark
             starts, face, corner, native, ok = raw
         if not ok:
-            starts, face, corner, native = kernels.level_entries(*grid, z0, z1, f0, f1)
+            starts, face, corner, native = kernels.level_entries(*grid, z0, z1)
         n_buckets = len(starts) - 1
         if n_buckets <= 0:
             return _EMPTY, _EMPTY
-        args = (starts, face, corner, native, mesh.box, mesh.grp, mesh.idx, mesh.vt)
+        grp = _EMPTY if mesh.grp_ is None else mesh.grp_
+        args = (starts, face, corner, native, mesh.box, grp, mesh.idx, mesh.vt)
         return kernels.level_pairs(*args, mesh.axis, mesh.orient, 0, n_buckets)
 
     def threaded() -> list[tuple[IntArray, IntArray]]:

@@ -5,7 +5,6 @@ uses edge/face orientation tests and separating axes)."""
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 import random
@@ -599,6 +598,10 @@ def test_compiled_prepare_equals_numpy(seed, monkeypatch):
             monkeypatch.setattr(si, "THREADED_FACES", 10)
         got = si._prepare_compiled(V, F, g, k)
         assert got is not None and ref is not None
+        compact = getattr(k, "compact", False)
+        if compact:  # the C path keeps the faces in place, those without area at NO_LEVEL
+            assert len(got.idx) == len(F) and got.pos_ is None
+            got = si._subset(got, np.flatnonzero(got.level != si.NO_LEVEL))
         order = np.argsort(got.grp)
         np.testing.assert_array_equal(got.grp[order], ref.grp)
         for name in ("idx", "pos", "box", "planes", "axis", "orient", "level", "posflat"):
@@ -611,6 +614,8 @@ def test_compiled_prepare_equals_numpy(seed, monkeypatch):
         np.testing.assert_array_equal(got.origin, ref.origin)
         np.testing.assert_array_equal(got.upper, ref.upper)
         assert got.cell == ref.cell
+        if compact:
+            continue
         # spatial order: the faces' low corners' cells of level 0 are sorted
         inv, dims, _ = si._grid(got, 0)
         c = si._cell_coords(got.box[:, :3], got.origin, inv)
@@ -723,9 +728,8 @@ def test_compiled_fallbacks_and_threads_same_answer(monkeypatch):
 @pytest.mark.skipif(si._c_kernels() is None, reason="no C kernels")
 @pytest.mark.parametrize("cells", [1 << 22, 1])
 def test_c_slabs_same_answer(cells, monkeypatch):
-    """The C path buckets each level one z-slab of cells at a time, on the faces that may
-    reach the slab: many small slabs (dense or radix-sorted), on threads, with or without
-    the faces in z order, find exactly the numpy path's pairs."""
+    """The C path buckets each level one z-slab of cells at a time: many small slabs (dense
+    or radix-sorted), on threads, find exactly the numpy path's pairs."""
     monkeypatch.setenv("MESHCHECK_KERNELS", "c")
     P, F = _torus(40, 20)
     Q, G = _torus(40, 20, shift=(0.5, 0.25, 0.125))
@@ -736,20 +740,20 @@ def test_c_slabs_same_answer(cells, monkeypatch):
     assert len(base) > 0
     monkeypatch.setattr(si, "SLAB_FACES", 16)
     monkeypatch.setattr(si, "SLAB_CELLS", cells)  # 1: every slab radix-sorted
-    prepare = si._prepare_compiled
     for threads in (False, True):
         if threads:
             monkeypatch.setattr(si, "THREADED_FACES", 10)
             monkeypatch.setattr(si, "THREADED_ENTRIES", 10)
             monkeypatch.setattr(si, "_workers", lambda: 3)
-        mesh = prepare(V, FF, np.zeros(0, np.int64), si._c_kernels())
-        assert mesh is not None and mesh.z_sorted and mesh.pos_ is None
-        slabs = si._slabs(mesh, 0, int((mesh.level == 0).sum()), 1)
-        assert len(slabs) > 1 and any(f1 - f0 < len(mesh.box) for _, _, f0, f1 in slabs)
+        mesh = si._prepare_compiled(V, FF, np.zeros(0, np.int64), si._c_kernels())
+        assert mesh is not None and mesh.pos_ is None and mesh.grp_ is None
+        assert len(si._slabs(mesh, 0, int((mesh.level == 0).sum()), 1)) > 1
         np.testing.assert_array_equal(self_intersecting_pairs(V, FF, use_kernels=True), base)
-        # faces not in z order: every slab reads all faces
-        monkeypatch.setattr(
-            si, "_prepare_compiled", lambda *a: dataclasses.replace(prepare(*a), z_sorted=False)
+    # faces without area (in place, at NO_LEVEL) and groups
+    FF[::7, 2] = FF[::7, 0]
+    group = np.arange(len(FF), dtype=np.int64) // 2
+    for grp in (None, group):
+        np.testing.assert_array_equal(
+            self_intersecting_pairs(V, FF, grp, use_kernels=True),
+            self_intersecting_pairs(V, FF, grp, use_kernels=False),
         )
-        np.testing.assert_array_equal(self_intersecting_pairs(V, FF, use_kernels=True), base)
-        monkeypatch.setattr(si, "_prepare_compiled", prepare)
