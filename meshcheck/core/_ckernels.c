@@ -1114,12 +1114,12 @@ face_terms(const double *Vt, const int64_t *ix, double *P, double *r)
 #define PA(i) (pa + 3 * (i))
 #define PB(i) (pb + 3 * (i))
 
-/* = self_intersections._narrow for one candidate pair: 1 counts, 0 not, UND */
+/* = self_intersections._narrow for one candidate pair (vertex indices, corners and plane
+ * terms of each face, face a's projection axis and orientation): 1 counts, 0 not, UND */
 static int
-narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *Vt, const int8_t *axis,
-       const int8_t *orient)
+narrow(const int64_t *ia, const int64_t *ib, const double *pa, const double *ra, const double *pb,
+       const double *rb, int k, int oa)
 {
-    const int64_t *ia = idx + 3 * fa, *ib = idx + 3 * fb;
     int shared = 0, ja = -1, na = -1, jb = -1, nb = -1;
     for (int i = 0; i < 3; i++) {
         if (ia[i] == ib[0] || ia[i] == ib[1] || ia[i] == ib[2]) {
@@ -1141,15 +1141,11 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *Vt, const int8_
     if (shared == 3) {
         return 1;
     }
-    double pa[9], pb[9], ra[10], rb[10];
-    face_terms(Vt, ia, pa, ra);
-    face_terms(Vt, ib, pb, rb);
-    int k = axis[fa];
     if (shared == 2) {
         /* certificate: b3 not on a3's side of uw in a's projection (see _narrow_edge) */
         const double *b3 = PB(nb);
         int o = o2(PA((na + 1) % 3), PA((na + 2) % 3), b3, k);
-        if (o != UND && o != orient[fa]) {
+        if (o != UND && o != oa) {
             return 0;
         }
         int s = plane(ra, b3);
@@ -1179,7 +1175,7 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *Vt, const int8_
                 ob = 0;
             }
             if (seg_tri_2d(a1, a2, v, b1, b2, ob, k) == 0 &&
-                seg_tri_2d(b1, b2, v, a1, a2, orient[fa], k) == 0) {
+                seg_tri_2d(b1, b2, v, a1, a2, oa, k) == 0) {
                 return 0;
             }
             return UND;
@@ -1193,7 +1189,7 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *Vt, const int8_
             if (r != 0) {
                 return r;
             }
-            return seg_tri_2d(b1, b2, v, a1, a2, orient[fa], k);
+            return seg_tri_2d(b1, b2, v, a1, a2, oa, k);
         }
         int w2 = o3(a1, a2, b1, b2);
         int r = weak_same(o3(a1, a2, v, b1), w2, o3(a1, a2, b2, v));
@@ -1217,7 +1213,7 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *Vt, const int8_
         if (ob == UND) {
             ob = 0;
         }
-        int r = tri_tri_2d(PA(0), PA(1), PA(2), orient[fa], PB(0), PB(1),
+        int r = tri_tri_2d(PA(0), PA(1), PA(2), oa, PB(0), PB(1),
                            PB(2), ob, k);
         return r == 0 ? 0 : UND;
     }
@@ -1226,7 +1222,7 @@ narrow(int64_t fa, int64_t fb, const int64_t *idx, const double *Vt, const int8_
         if (ob == UND) {
             return UND;
         }
-        return tri_tri_2d(PA(0), PA(1), PA(2), orient[fa], PB(0), PB(1),
+        return tri_tri_2d(PA(0), PA(1), PA(2), oa, PB(0), PB(1),
                           PB(2), ob, k);
     }
     int undecided = 0;
@@ -1643,6 +1639,8 @@ typedef struct {
     double origin[3], inv;
     int64_t dims[3];
     int64_t z0, z1; /* the slab of cells iz in [z0, z1) (all: 0, dims[2]) */
+    const int64_t *sel; /* the faces to read (NULL: all), nsel of them */
+    int64_t nsel;
 } grid_t;
 
 static inline void
@@ -1678,8 +1676,32 @@ parse_grid(grid_t *g, Py_buffer *box, Py_buffer *level, Py_ssize_t lv, Py_buffer
         PyErr_SetString(PyExc_ValueError, "grid: bad slab");
         return -1;
     }
+    g->sel = NULL;
+    g->nsel = n;
     return 0;
 }
+
+/* the faces of a slab given as a list (slab_faces): g reads only those */
+static int
+parse_sel(grid_t *g, Py_buffer *sel)
+{
+    Py_ssize_t m;
+    if (sel->obj == NULL) {
+        return 0;
+    }
+    if (check_len(sel, 8, 1, &m, "faces") < 0) {
+        return -1;
+    }
+    if (!ids_in_range((const int64_t *)sel->buf, m, g->n)) {
+        out_of_range("grid faces");
+        return -1;
+    }
+    g->sel = (const int64_t *)sel->buf;
+    g->nsel = m;
+    return 0;
+}
+
+#define GRID_FACE(g, q) ((g).sel ? (g).sel[q] : (q))
 
 /* the face's cells clipped to the slab; 0 if it has none there */
 static inline int
@@ -1692,12 +1714,109 @@ slab_cells(const grid_t *g, int64_t f, int64_t c[6], int64_t *zlo, int64_t *zhi)
 }
 
 
+/* slab_faces(box, level, lv, origin, inv, dims, cuts i64 (S+1)): the faces of level <= lv
+ * whose cells reach each slab cuts[s] <= iz < cuts[s+1], as (starts (S+1), faces) int64
+ * bytes, so that each slab's grid reads its own faces only */
+static PyObject *
+si_slab_faces(PyObject *self, PyObject *args)
+{
+    Py_buffer box, level, org, dim, cutb;
+    Py_ssize_t lv, nc;
+    double inv;
+    grid_t g;
+    PyObject *result = NULL, *o_starts = NULL, *o_faces = NULL;
+    int64_t *starts = NULL, *faces = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*ny*dy*y*", &box, &level, &lv, &org, &inv, &dim, &cutb)) {
+        return NULL;
+    }
+    g.z0 = 0;
+    g.z1 = -1;
+    if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0 ||
+        check_len(&cutb, 8, 1, &nc, "cuts") < 0) {
+        goto done;
+    }
+    const int64_t *cuts = (const int64_t *)cutb.buf;
+    int64_t S = nc - 1;
+    for (int64_t s = 0; s < S; s++) {
+        if (cuts[s] > cuts[s + 1]) {
+            S = -1;
+        }
+    }
+    if (S < 1) {
+        PyErr_SetString(PyExc_ValueError, "slab_faces: cuts must be increasing");
+        goto done;
+    }
+    o_starts = new_buffer((S + 1) * 8, (void **)&starts);
+    if (o_starts == NULL) {
+        goto done;
+    }
+    memset(starts, 0, (size_t)(S + 1) * 8);
+    int64_t total = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        Py_BEGIN_ALLOW_THREADS
+        for (int64_t f = 0; f < g.n; f++) {
+            if (g.level[f] > g.lv) {
+                continue;
+            }
+            const double *b = g.box + 6 * f;
+            int64_t lo = cell_of(b[2], g.origin[2], g.inv), hi = cell_of(b[5], g.origin[2], g.inv);
+            int64_t a = 0, e = S; /* the last slab whose cut is <= lo */
+            while (e - a > 1) {
+                int64_t m = (a + e) / 2;
+                if (cuts[m] <= lo) {
+                    a = m;
+                }
+                else {
+                    e = m;
+                }
+            }
+            for (int64_t s = a; s < S && cuts[s] <= hi; s++) {
+                if (cuts[s + 1] <= lo || cuts[s] == cuts[s + 1]) {
+                    continue;
+                }
+                if (pass == 0) {
+                    starts[s + 1]++;
+                }
+                else {
+                    faces[starts[s]++] = f;
+                }
+            }
+        }
+        Py_END_ALLOW_THREADS
+        if (pass == 0) {
+            for (int64_t s = 0; s < S; s++) {
+                starts[s + 1] += starts[s];
+            }
+            total = starts[S];
+            o_faces = new_buffer(total * 8, (void **)&faces);
+            if (o_faces == NULL) {
+                goto done;
+            }
+        }
+    }
+    /* the fill advanced starts[s] to the end of slab s: shift back */
+    for (int64_t s = S; s > 0; s--) {
+        starts[s] = starts[s - 1];
+    }
+    starts[0] = 0;
+    result = PyTuple_Pack(2, o_starts, o_faces);
+done:
+    Py_XDECREF(o_starts);
+    Py_XDECREF(o_faces);
+    PyBuffer_Release(&box);
+    PyBuffer_Release(&level);
+    PyBuffer_Release(&org);
+    PyBuffer_Release(&dim);
+    PyBuffer_Release(&cutb);
+    return result;
+}
+
 /* = level_entries: the grid of level lv by a radix sort of its entries. Returns (starts,
  * face, corner, native) as bytearrays. */
 static PyObject *
 si_level_entries(PyObject *self, PyObject *args)
 {
-    Py_buffer box, level, org, dim;
+    Py_buffer box, level, org, dim, selb = {0};
     Py_ssize_t lv;
     double inv;
     grid_t g;
@@ -1708,16 +1827,17 @@ si_level_entries(PyObject *self, PyObject *args)
     uint8_t *corner = NULL, *native = NULL;
     g.z0 = 0;
     g.z1 = -1;
-    if (!PyArg_ParseTuple(args, "y*y*ny*dy*|LL", &box, &level, &lv, &org, &inv, &dim, &g.z0,
-                          &g.z1)) {
+    if (!PyArg_ParseTuple(args, "y*y*ny*dy*|LLy*", &box, &level, &lv, &org, &inv, &dim, &g.z0,
+                          &g.z1, &selb)) {
         return NULL;
     }
-    if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0) {
+    if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0 || parse_sel(&g, &selb) < 0) {
         goto done;
     }
     int64_t total = 0;
     Py_BEGIN_ALLOW_THREADS
-    for (int64_t f = 0; f < g.n; f++) {
+    for (int64_t q = 0; q < g.nsel; q++) {
+        int64_t f = GRID_FACE(g, q);
         int64_t c[6], zlo, zhi;
         if (g.level[f] <= g.lv && slab_cells(&g, f, c, &zlo, &zhi)) {
             total += (c[3] - c[0] + 1) * (c[4] - c[1] + 1) * (zhi - zlo + 1);
@@ -1727,7 +1847,8 @@ si_level_entries(PyObject *self, PyObject *args)
     vals = (int64_t *)malloc((size_t)(total ? total : 1) * sizeof(int64_t));
     ok = keys != NULL && vals != NULL;
     int64_t m = 0;
-    for (int64_t f = 0; ok && f < g.n; f++) {
+    for (int64_t q = 0; ok && q < g.nsel; q++) {
+        int64_t f = GRID_FACE(g, q);
         if (g.level[f] > g.lv) {
             continue;
         }
@@ -1808,6 +1929,7 @@ done:
     PyBuffer_Release(&level);
     PyBuffer_Release(&org);
     PyBuffer_Release(&dim);
+    PyBuffer_Release(&selb);
     return result;
 }
 
@@ -1816,7 +1938,7 @@ done:
 static PyObject *
 si_level_entries_dense(PyObject *self, PyObject *args)
 {
-    Py_buffer box, level, org, dim, cntb, markb;
+    Py_buffer box, level, org, dim, cntb, markb, selb = {0};
     Py_ssize_t lv, n_cells, n_mark;
     double inv;
     grid_t g;
@@ -1826,11 +1948,11 @@ si_level_entries_dense(PyObject *self, PyObject *args)
     uint8_t *corner = NULL, *native = NULL;
     g.z0 = 0;
     g.z1 = -1;
-    if (!PyArg_ParseTuple(args, "y*y*ny*dy*w*w*|LL", &box, &level, &lv, &org, &inv, &dim, &cntb,
-                          &markb, &g.z0, &g.z1)) {
+    if (!PyArg_ParseTuple(args, "y*y*ny*dy*w*w*|LLy*", &box, &level, &lv, &org, &inv, &dim,
+                          &cntb, &markb, &g.z0, &g.z1, &selb)) {
         return NULL;
     }
-    if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0 ||
+    if (parse_grid(&g, &box, &level, lv, &org, inv, &dim) < 0 || parse_sel(&g, &selb) < 0 ||
         check_len(&cntb, 4, 1, &n_cells, "cnt") < 0 ||
         check_len(&markb, 1, 1, &n_mark, "mark") < 0) {
         goto done;
@@ -1845,7 +1967,8 @@ si_level_entries_dense(PyObject *self, PyObject *args)
     int fits = 1;
     Py_BEGIN_ALLOW_THREADS
     for (int finer = 0; finer < 2 && fits; finer++) {
-        for (int64_t f = 0; f < g.n; f++) {
+        for (int64_t q = 0; q < g.nsel; q++) {
+        int64_t f = GRID_FACE(g, q);
             if (finer == 0 ? g.level[f] != g.lv : g.level[f] >= g.lv) {
                 continue;
             }
@@ -1907,7 +2030,8 @@ si_level_entries_dense(PyObject *self, PyObject *args)
     }
     starts[n_buckets] = run;
     for (int finer = 0; finer < 2; finer++) {
-        for (int64_t f = 0; f < g.n; f++) {
+        for (int64_t q = 0; q < g.nsel; q++) {
+        int64_t f = GRID_FACE(g, q);
             if (finer == 0 ? g.level[f] != g.lv : g.level[f] >= g.lv) {
                 continue;
             }
@@ -1959,9 +2083,9 @@ si_level_pairs(PyObject *self, PyObject *args)
     PyObject *result = NULL, *o_hits = NULL, *o_und = NULL;
     int ok = 1, in_range = 1;
     pairs_t hits = {NULL, 0, 0}, und = {NULL, 0, 0};
-    double *lb = NULL;
+    double *lb = NULL, *lp = NULL, *lr = NULL;
     int64_t *lf = NULL, *lg = NULL;
-    uint8_t *lc = NULL;
+    uint8_t *lc = NULL, *lh = NULL;
     if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*y*y*nn", &stb, &fcb, &cob, &nab, &boxb, &grpb,
                           &idxb, &vtb, &axb, &orb, &b0, &b1)) {
         return NULL;
@@ -2006,7 +2130,10 @@ si_level_pairs(PyObject *self, PyObject *args)
         lf = (int64_t *)malloc((size_t)(big ? big : 1) * sizeof(int64_t));
         lg = (int64_t *)malloc((size_t)(big ? big : 1) * sizeof(int64_t));
         lc = (uint8_t *)malloc((size_t)(big ? big : 1));
-        ok = lb && lf && lg && lc;
+        lp = (double *)malloc((size_t)(big ? big : 1) * 9 * sizeof(double));
+        lr = (double *)malloc((size_t)(big ? big : 1) * 10 * sizeof(double));
+        lh = (uint8_t *)malloc((size_t)(big ? big : 1));
+        ok = lb && lf && lg && lc && lp && lr && lh;
     }
     for (Py_ssize_t bk = b0; in_range && ok && bk < b1; bk++) {
         int64_t s = starts[bk], m = starts[bk + 1] - s;
@@ -2015,6 +2142,7 @@ si_level_pairs(PyObject *self, PyObject *args)
             lf[t] = f;
             lg[t] = grpb.len ? grp[f] : f;
             lc[t] = corner[s + t];
+            lh[t] = 0; /* corners and plane terms: computed on the entry's first pair */
             memcpy(lb + 6 * t, box + 6 * f, 6 * sizeof(double));
         }
         for (int64_t i = 0; i < m && ok; i++) {
@@ -2034,7 +2162,16 @@ si_level_pairs(PyObject *self, PyObject *args)
                     continue;
                 }
                 int64_t fa = lf[i], fb = lf[j];
-                int r = narrow(fa, fb, idx, Vt, axis, orient);
+                if (!lh[i]) {
+                    face_terms(Vt, idx + 3 * fa, lp + 9 * i, lr + 10 * i);
+                    lh[i] = 1;
+                }
+                if (!lh[j]) {
+                    face_terms(Vt, idx + 3 * fb, lp + 9 * j, lr + 10 * j);
+                    lh[j] = 1;
+                }
+                int r = narrow(idx + 3 * fa, idx + 3 * fb, lp + 9 * i, lr + 10 * i, lp + 9 * j,
+                               lr + 10 * j, axis[fa], orient[fa]);
                 if (r == 1) {
                     ok = push_pair(&hits, fa, fb);
                 }
@@ -2070,6 +2207,9 @@ done:
     free(lf);
     free(lg);
     free(lc);
+    free(lp);
+    free(lr);
+    free(lh);
     PyBuffer_Release(&stb);
     PyBuffer_Release(&fcb);
     PyBuffer_Release(&cob);
@@ -2110,11 +2250,13 @@ static PyMethodDef methods[] = {
      "= spatial_order(box, orient, origin, inv, dims) -> int64 bytes"},
     {"si_face_levels", si_face_levels, METH_VARARGS,
      "face_levels(ext f64 -> level i64 in place, orient, cell, none)"},
+    {"si_slab_faces", si_slab_faces, METH_VARARGS,
+     "slab_faces(box, level, lv, origin, inv, dims, cuts) -> (starts, faces) int64 bytes"},
     {"si_level_entries", si_level_entries, METH_VARARGS,
-     "= level_entries(box, level, lv, origin, inv, dims[, z0, z1]) -> 4 bytearrays"
-     " (the slab of cells z0 <= iz < z1 only)"},
+     "= level_entries(box, level, lv, origin, inv, dims[, z0, z1, faces]) -> 4"
+     " bytearrays (the slab of cells z0 <= iz < z1 only, of these faces only)"},
     {"si_level_entries_dense", si_level_entries_dense, METH_VARARGS,
-     "= level_entries_dense(box, level, lv, origin, inv, dims, cnt, mark[, z0, z1]) -> 4"
+     "= level_entries_dense(box, level, lv, origin, inv, dims, cnt, mark[, z0, z1, faces]) -> 4"
      " bytearrays, ok (cnt, mark: one per cell of the slab)"},
     {"si_level_pairs", si_level_pairs, METH_VARARGS,
      "level_pairs(starts, face, corner, native, box, grp (or empty: the face ids), idx, Vt,"

@@ -1061,6 +1061,12 @@ def _c_adapter(c: ModuleType) -> Any:
         k, v = c.si_sort_pairs(np.ascontiguousarray(keys, np.int64), np.ascontiguousarray(vals))
         return np.frombuffer(k, dtype=np.int64), np.frombuffer(v, dtype=np.int64)
 
+    def slab_faces(
+        box: Any, level: Any, lv: int, origin: Any, inv: float, dims: Any, cuts: Any
+    ) -> tuple[IntArray, IntArray]:
+        raw = c.si_slab_faces(box, level, int(lv), origin, float(inv), dims, cuts)
+        return np.frombuffer(raw[0], dtype=np.int64), np.frombuffer(raw[1], dtype=np.int64)
+
     def face_levels(ext: FloatArray, orient: Any, cell: float, none: int) -> None:
         c.si_face_levels(ext, orient, float(cell), int(none))
 
@@ -1099,6 +1105,7 @@ def _c_adapter(c: ModuleType) -> Any:
         sort_pairs=sort_pairs,
         spatial_order=spatial_order,
         face_levels=face_levels,
+        slab_faces=slab_faces,
         level_entries=level_entries,
         level_entries_dense=level_entries_dense,
         level_pairs=level_pairs,
@@ -1219,54 +1226,70 @@ SLAB_CELLS = 1 << 22
 SLABS_PER_WORKER = 4
 
 
-def _slabs(mesh: _Mesh, level: int, n_native: int, workers: int) -> list[tuple[int, int]]:
-    """(z0, z1) of the slabs of one level: the cells z0 <= iz < z1."""
+def _slab_cuts(mesh: _Mesh, level: int, n_native: int, workers: int) -> IntArray:
+    """z cuts of the slabs of one level: slab s holds the cells cuts[s] <= iz < cuts[s + 1]."""
     _, dims, _ = _grid(mesh, level)
     n_slabs = max(-(-n_native // SLAB_FACES), -(-dims[0] * dims[1] * dims[2] // SLAB_CELLS))
     if workers > 1 and n_native >= THREADED_ENTRIES // 4:
         n_slabs = max(n_slabs, SLABS_PER_WORKER * workers)
     n_slabs = max(1, min(n_slabs, dims[2]))
-    cuts = [dims[2] * k // n_slabs for k in range(n_slabs + 1)]
-    return list(itertools.pairwise(cuts))
+    return np.array([dims[2] * k // n_slabs for k in range(n_slabs + 1)], dtype=np.int64)
 
 
 def _slab_pairs(kernels: Any, mesh: _Mesh, levels: list[int]) -> list[IntArray]:
     """Pairs of these levels through the C kernels, one z-slab of cells at a time (a pair is
-    looked for in one cell, so in one slab): the buckets of a few slabs only are held at
-    once, however big the mesh. The slabs run on a few threads."""
+    looked for in one cell, so in one slab): only a few slabs' buckets are held at once,
+    however big the mesh. Each slab reads the faces that reach it (`slab_faces`, one level
+    at a time); a level's slabs run on a few threads, the biggest first."""
     workers = _workers() if len(mesh.box) >= THREADED_FACES else 1
     counts = np.bincount(mesh.level)
-    tasks = [(lv, *slab) for lv in levels for slab in _slabs(mesh, lv, int(counts[lv]), workers)]
+    grp = _EMPTY if mesh.grp_ is None else mesh.grp_
+    tail = (mesh.box, grp, mesh.idx, mesh.vt, mesh.axis, mesh.orient)
 
-    def run(task: tuple[int, ...]) -> tuple[IntArray, IntArray]:
-        lv, z0, z1 = task
+    def run(lv: int, z0: int, z1: int, sel: Any) -> tuple[IntArray, IntArray]:
         inv, dims, _ = _grid(mesh, lv)
         grid = (mesh.box, mesh.level, lv, mesh.origin, inv, np.array(dims, dtype=np.int64))
+        extra = (z0, z1) if sel is None else (z0, z1, sel)
         n_cells = dims[0] * dims[1] * (z1 - z0)
         ok = False
         if n_cells <= SLAB_CELLS:
             cnt = np.zeros(n_cells, dtype=np.int32)
             mark = np.zeros(n_cells, dtype=np.uint8)
-            raw = kernels.level_entries_dense(*grid, cnt, mark, z0, z1)
+            raw = kernels.level_entries_dense(*grid, cnt, mark, *extra)
             del cnt, mark
             starts, face, corner, native, ok = raw
         if not ok:
-            starts, face, corner, native = kernels.level_entries(*grid, z0, z1)
+            starts, face, corner, native = kernels.level_entries(*grid, *extra)
         n_buckets = len(starts) - 1
         if n_buckets <= 0:
             return _EMPTY, _EMPTY
-        grp = _EMPTY if mesh.grp_ is None else mesh.grp_
-        args = (starts, face, corner, native, mesh.box, grp, mesh.idx, mesh.vt)
-        return kernels.level_pairs(*args, mesh.axis, mesh.orient, 0, n_buckets)
+        return kernels.level_pairs(starts, face, corner, native, *tail, 0, n_buckets)
+
+    def level_tasks(lv: int) -> list[tuple[Any, ...]]:
+        cuts = _slab_cuts(mesh, lv, int(counts[lv]), workers)
+        if len(cuts) == 2:
+            return [(lv, int(cuts[0]), int(cuts[1]), None)]
+        inv, dims, _ = _grid(mesh, lv)
+        grid = (mesh.box, mesh.level, lv, mesh.origin, inv, np.array(dims, dtype=np.int64))
+        starts, faces = kernels.slab_faces(*grid, cuts)
+        tasks = [
+            (lv, int(cuts[k]), int(cuts[k + 1]), faces[starts[k] : starts[k + 1]])
+            for k in range(len(cuts) - 1)
+            if starts[k + 1] > starts[k]
+        ]
+        return sorted(tasks, key=lambda t: -len(t[3]))
+
+    def serial() -> list[tuple[IntArray, IntArray]]:
+        return [run(*t) for lv in levels for t in level_tasks(lv)]
 
     def threaded() -> list[tuple[IntArray, IntArray]]:
+        out: list[tuple[IntArray, IntArray]] = []
         with ThreadPoolExecutor(workers) as pool:
-            return list(pool.map(run, tasks))
+            for lv in levels:
+                out.extend(pool.map(lambda t: run(*t), level_tasks(lv)))
+        return out
 
-    if workers > 1 and len(tasks) > 1:
-        results = _threads_or_serial(threaded, lambda: [run(t) for t in tasks])
-    else:
-        results = [run(t) for t in tasks]
+    results = _threads_or_serial(threaded, serial) if workers > 1 else serial()
     out: list[IntArray] = []
     for hits, undecided in results:
         out.append(hits)

@@ -747,7 +747,7 @@ def test_c_slabs_same_answer(cells, monkeypatch):
             monkeypatch.setattr(si, "_workers", lambda: 3)
         mesh = si._prepare_compiled(V, FF, np.zeros(0, np.int64), si._c_kernels())
         assert mesh is not None and mesh.pos_ is None and mesh.grp_ is None
-        assert len(si._slabs(mesh, 0, int((mesh.level == 0).sum()), 1)) > 1
+        assert len(si._slab_cuts(mesh, 0, int((mesh.level == 0).sum()), 1)) > 2
         np.testing.assert_array_equal(self_intersecting_pairs(V, FF, use_kernels=True), base)
     # faces without area (in place, at NO_LEVEL) and groups
     FF[::7, 2] = FF[::7, 0]
