@@ -1291,9 +1291,10 @@ pairs_bytes(pairs_t *p)
 
 /* ------------------------------------------------------------------------------ preparation */
 
-/* the box (lo xyz, hi xyz) of one face's corners in Vb; returns its largest extent */
+/* the float32 box (lo xyz, hi xyz) of one face's corners in Vb, rounded outwards (it holds
+ * the exact box: a candidate filter only); returns its largest extent */
 static inline double
-face_box(const double *Vb, int64_t i0, int64_t i1, int64_t i2, double *B)
+face_box(const double *Vb, int64_t i0, int64_t i1, int64_t i2, float *B)
 {
     double e = 0.0;
     for (int c = 0; c < 3; c++) {
@@ -1301,9 +1302,16 @@ face_box(const double *Vb, int64_t i0, int64_t i1, int64_t i2, double *B)
         double lo = x0 < x1 ? x0 : x1, hi = x0 > x1 ? x0 : x1;
         lo = lo < x2 ? lo : x2;
         hi = hi > x2 ? hi : x2;
-        B[c] = lo;
-        B[3 + c] = hi;
-        double d = hi - lo;
+        float l = (float)lo, h = (float)hi;
+        if ((double)l > lo) {
+            l = nextafterf(l, -INFINITY);
+        }
+        if ((double)h < hi) {
+            h = nextafterf(h, INFINITY);
+        }
+        B[c] = l;
+        B[3 + c] = h;
+        double d = (double)h - (double)l;
         e = c ? (d > e ? d : e) : d;
     }
     return e;
@@ -1322,7 +1330,7 @@ si_face_filter(PyObject *self, PyObject *args)
         return NULL;
     }
     if (check_len(&vt, 8, 3, &nvt, "Vt") < 0 || check_len(&vb, 8, 3, &nvb, "Vb") < 0 ||
-        check_len(&fb, 8, 3, &nf, "F") < 0 || check_exact(&box, 48 * nf, "box") < 0 ||
+        check_len(&fb, 8, 3, &nf, "F") < 0 || check_exact(&box, 24 * nf, "box") < 0 ||
         check_exact(&ext, 8 * nf, "ext") < 0 || check_exact(&ax, nf, "axis") < 0 ||
         check_exact(&ori, nf, "orient") < 0) {
         goto done;
@@ -1333,7 +1341,8 @@ si_face_filter(PyObject *self, PyObject *args)
     }
     const double *Vt = (const double *)vt.buf, *Vb = (const double *)vb.buf;
     const int64_t *F = (const int64_t *)fb.buf;
-    double *B = (double *)box.buf, *E = (double *)ext.buf;
+    float *B = (float *)box.buf;
+    double *E = (double *)ext.buf;
     int8_t *axis = (int8_t *)ax.buf, *orient = (int8_t *)ori.buf;
     Py_BEGIN_ALLOW_THREADS
     in_range = ids_in_range(F + 3 * f0, 3 * (f1 - f0), nvt);
@@ -1394,10 +1403,10 @@ si_box_stats(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "y*y*", &box, &ori)) {
         return NULL;
     }
-    if (check_len(&box, 8, 6, &n, "box") < 0 || check_exact(&ori, n, "orient") < 0) {
+    if (check_len(&box, 4, 6, &n, "box") < 0 || check_exact(&ori, n, "orient") < 0) {
         goto done;
     }
-    const double *B = (const double *)box.buf;
+    const float *B = (const float *)box.buf;
     const int8_t *orient = (const int8_t *)ori.buf;
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     int64_t count = 0;
@@ -1538,64 +1547,6 @@ cell_of(double x, double origin, double inv)
     return (int64_t)floor((x - origin) * inv);
 }
 
-/* = spatial_order: faces with orient != 0 in order of their box's low-corner cell */
-static PyObject *
-si_spatial_order(PyObject *self, PyObject *args)
-{
-    Py_buffer box, ori, org, dim;
-    double inv;
-    Py_ssize_t n;
-    int ok = 1;
-    PyObject *result = NULL;
-    int64_t *keys = NULL, *sel = NULL;
-    if (!PyArg_ParseTuple(args, "y*y*y*dy*", &box, &ori, &org, &inv, &dim)) {
-        return NULL;
-    }
-    if (check_len(&box, 8, 6, &n, "box") < 0 || check_exact(&ori, n, "orient") < 0 ||
-        check_exact(&org, 24, "origin") < 0 || check_exact(&dim, 24, "dims") < 0) {
-        goto done;
-    }
-    const double *B = (const double *)box.buf, *O = (const double *)org.buf;
-    const int8_t *orient = (const int8_t *)ori.buf;
-    const int64_t *dims = (const int64_t *)dim.buf;
-    int64_t m = 0;
-    for (Py_ssize_t f = 0; f < n; f++) {
-        m += orient[f] != 0;
-    }
-    keys = (int64_t *)malloc((size_t)(m ? m : 1) * sizeof(int64_t));
-    result = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(m * 8));
-    if (keys == NULL || result == NULL) {
-        Py_CLEAR(result);
-        PyErr_NoMemory();
-        goto done;
-    }
-    sel = (int64_t *)PyByteArray_AS_STRING(result);
-    Py_BEGIN_ALLOW_THREADS
-    int64_t t = 0;
-    for (Py_ssize_t f = 0; f < n; f++) {
-        if (orient[f] != 0) {
-            int64_t ix = cell_of(B[6 * f], O[0], inv), iy = cell_of(B[6 * f + 1], O[1], inv),
-                    iz = cell_of(B[6 * f + 2], O[2], inv);
-            keys[t] = ix + dims[0] * (iy + dims[1] * iz);
-            sel[t] = f;
-            t++;
-        }
-    }
-    ok = radix_sort(keys, sel, m);
-    Py_END_ALLOW_THREADS
-    if (!ok) {
-        Py_CLEAR(result);
-        PyErr_NoMemory();
-    }
-done:
-    free(keys);
-    PyBuffer_Release(&box);
-    PyBuffer_Release(&ori);
-    PyBuffer_Release(&org);
-    PyBuffer_Release(&dim);
-    return result;
-}
-
 /* face_levels(ext f64 (n), orient i8 (n), cell): each face's grid level, written over its
  * extent as int64 (the same buffer): ceil(log2(ext / cell)) clipped at 0, as gather_faces
  * computes it, and `none` for the faces that take no part (orient 0) */
@@ -1633,7 +1584,7 @@ done:
 /* ------------------------------------------------------------------------------ broad phase */
 
 typedef struct {
-    const double *box;
+    const float *box;
     const int64_t *level;
     int64_t n, lv;
     double origin[3], inv;
@@ -1646,7 +1597,7 @@ typedef struct {
 static inline void
 cells(const grid_t *g, int64_t f, int64_t c[6])
 {
-    const double *b = g->box + 6 * f;
+    const float *b = g->box + 6 * f;
     for (int k = 0; k < 3; k++) {
         c[k] = cell_of(b[k], g->origin[k], g->inv);
         c[3 + k] = cell_of(b[3 + k], g->origin[k], g->inv);
@@ -1658,11 +1609,11 @@ parse_grid(grid_t *g, Py_buffer *box, Py_buffer *level, Py_ssize_t lv, Py_buffer
            Py_buffer *dim)
 {
     Py_ssize_t n;
-    if (check_len(box, 8, 6, &n, "box") < 0 || check_exact(level, 8 * n, "level") < 0 ||
+    if (check_len(box, 4, 6, &n, "box") < 0 || check_exact(level, 8 * n, "level") < 0 ||
         check_exact(org, 24, "origin") < 0 || check_exact(dim, 24, "dims") < 0) {
         return -1;
     }
-    g->box = (const double *)box->buf;
+    g->box = (const float *)box->buf;
     g->level = (const int64_t *)level->buf;
     g->n = n;
     g->lv = lv;
@@ -1758,7 +1709,7 @@ si_slab_faces(PyObject *self, PyObject *args)
             if (g.level[f] > g.lv) {
                 continue;
             }
-            const double *b = g.box + 6 * f;
+            const float *b = g.box + 6 * f;
             int64_t lo = cell_of(b[2], g.origin[2], g.inv), hi = cell_of(b[5], g.origin[2], g.inv);
             int64_t a = 0, e = S; /* the last slab whose cut is <= lo */
             while (e - a > 1) {
@@ -2083,7 +2034,8 @@ si_level_pairs(PyObject *self, PyObject *args)
     PyObject *result = NULL, *o_hits = NULL, *o_und = NULL;
     int ok = 1, in_range = 1;
     pairs_t hits = {NULL, 0, 0}, und = {NULL, 0, 0};
-    double *lb = NULL, *lp = NULL, *lr = NULL;
+    float *lb = NULL;
+    double *lp = NULL, *lr = NULL;
     int64_t *lf = NULL, *lg = NULL;
     uint8_t *lc = NULL, *lh = NULL;
     if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*y*y*nn", &stb, &fcb, &cob, &nab, &boxb, &grpb,
@@ -2092,7 +2044,7 @@ si_level_pairs(PyObject *self, PyObject *args)
     }
     if (check_len(&stb, 8, 1, &n_starts, "starts") < 0 || check_len(&fcb, 8, 1, &n_ent, "face") < 0 ||
         check_exact(&cob, n_ent, "corner") < 0 || check_exact(&nab, n_ent, "native") < 0 ||
-        check_len(&boxb, 8, 6, &nf, "box") < 0 ||
+        check_len(&boxb, 4, 6, &nf, "box") < 0 ||
         (grpb.len != 0 && check_exact(&grpb, 8 * nf, "grp") < 0) ||
         check_exact(&idxb, 24 * nf, "idx") < 0 || check_len(&vtb, 8, 3, &nv, "Vt") < 0 ||
         check_exact(&axb, nf, "axis") < 0 || check_exact(&orb, nf, "orient") < 0) {
@@ -2105,7 +2057,8 @@ si_level_pairs(PyObject *self, PyObject *args)
     const int64_t *starts = (const int64_t *)stb.buf, *face = (const int64_t *)fcb.buf,
                   *grp = (const int64_t *)grpb.buf, *idx = (const int64_t *)idxb.buf;
     const uint8_t *corner = (const uint8_t *)cob.buf, *native = (const uint8_t *)nab.buf;
-    const double *box = (const double *)boxb.buf, *Vt = (const double *)vtb.buf;
+    const float *box = (const float *)boxb.buf;
+    const double *Vt = (const double *)vtb.buf;
     const int8_t *axis = (const int8_t *)axb.buf, *orient = (const int8_t *)orb.buf;
     Py_BEGIN_ALLOW_THREADS
     int64_t big = 0;
@@ -2126,7 +2079,7 @@ si_level_pairs(PyObject *self, PyObject *args)
                    ix[2] < nv;
     }
     if (in_range) {
-        lb = (double *)malloc((size_t)(big ? big : 1) * 6 * sizeof(double));
+        lb = (float *)malloc((size_t)(big ? big : 1) * 6 * sizeof(float));
         lf = (int64_t *)malloc((size_t)(big ? big : 1) * sizeof(int64_t));
         lg = (int64_t *)malloc((size_t)(big ? big : 1) * sizeof(int64_t));
         lc = (uint8_t *)malloc((size_t)(big ? big : 1));
@@ -2143,7 +2096,7 @@ si_level_pairs(PyObject *self, PyObject *args)
             lg[t] = grpb.len ? grp[f] : f;
             lc[t] = corner[s + t];
             lh[t] = 0; /* corners and plane terms: computed on the entry's first pair */
-            memcpy(lb + 6 * t, box + 6 * f, 6 * sizeof(double));
+            memcpy(lb + 6 * t, box + 6 * f, 6 * sizeof(float));
         }
         for (int64_t i = 0; i < m && ok; i++) {
             if (!native[s + i]) {
@@ -2151,12 +2104,12 @@ si_level_pairs(PyObject *self, PyObject *args)
             }
             uint8_t ci = lc[i];
             int64_t gi = lg[i];
-            const double *bi = lb + 6 * i;
+            const float *bi = lb + 6 * i;
             for (int64_t j = i + 1; j < m; j++) {
                 if ((ci | lc[j]) != 7 || gi == lg[j]) {
                     continue;
                 }
-                const double *bj = lb + 6 * j;
+                const float *bj = lb + 6 * j;
                 if (bi[0] > bj[3] || bj[0] > bi[3] || bi[1] > bj[4] || bj[1] > bi[4] ||
                     bi[2] > bj[5] || bj[2] > bi[5]) {
                     continue;
@@ -2246,8 +2199,6 @@ static PyMethodDef methods[] = {
      "= box_stats(box, orient) -> (n, (lo xyz), (hi xyz))"},
     {"si_sort_pairs", si_sort_pairs, METH_VARARGS,
      "= sort_pairs(keys, vals) -> (keys, vals) int64 bytes, stably by key"},
-    {"si_spatial_order", si_spatial_order, METH_VARARGS,
-     "= spatial_order(box, orient, origin, inv, dims) -> int64 bytes"},
     {"si_face_levels", si_face_levels, METH_VARARGS,
      "face_levels(ext f64 -> level i64 in place, orient, cell, none)"},
     {"si_slab_faces", si_slab_faces, METH_VARARGS,

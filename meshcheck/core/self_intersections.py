@@ -53,6 +53,9 @@ CHUNK_FACES = 1 << 18
 CELL_QUANTILE = 0.9
 #: the finest cells are at least this fraction of the mesh's extent (keeps cell ids in int64)
 MIN_CELL_FRACTION = 2.0**-40
+#: coordinates up to 2^this in magnitude (and not below 2^-this) are used as they are, not
+#: scaled to [1/2, 1) (see `_scaled`)
+SCALE_FREE_EXPONENT = 64
 #: the level of the faces that take no part (above any: boxes span at most 2^40 cells)
 NO_LEVEL = 63
 
@@ -185,8 +188,8 @@ class _Mesh:
     first use (`_subset` gives the exact fallback the few faces it needs)."""
 
     idx: IntArray  # (K, 3) vertex indices
-    box: FloatArray  # (K, 6) lo xyz, hi xyz
-    boxT: FloatArray  # (6, K) the same, one row per coordinate (for whole-array gathers)
+    box: NDArray[Any]  # (K, 6) lo xyz, hi xyz (C path: float32, rounded outwards)
+    boxT: NDArray[Any]  # (6, K) the same, one row per coordinate (for whole-array gathers)
     axis: NDArray[np.int8]  # (K,) axis dropped by the face's exact 2D projection
     orient: NDArray[np.int8]  # (K,) exact sign of the face's orientation in that projection
     grp_: IntArray | None  # (K,) group id (None: the face ids themselves)
@@ -269,13 +272,18 @@ def _scaled(V: FloatArray) -> tuple[FloatArray, FloatArray]:
     ordinary meshes of any unit well inside the filters' range guard; where the scaling
     would round (coordinates spanning ~600 orders of magnitude) the tests keep V as is. The
     boxes only need a monotone image of V (overlapping boxes stay overlapping), so they are
-    always scaled: the grid arithmetic then never overflows."""
+    always scaled: the grid arithmetic then never overflows. Coordinates of magnitude
+    2^-SCALE_FREE_EXPONENT to 2^SCALE_FREE_EXPONENT are used as they are (no copy)."""
     if V.size == 0:
         return V, V
     m = float(np.abs(V).max())
     if m == 0.0:
         return V, V
     e = int(np.frexp(m)[1])
+    if -SCALE_FREE_EXPONENT <= e <= SCALE_FREE_EXPONENT:
+        # as good as scaled: the same exact signs and cell numbers (the grid arithmetic is
+        # exact up to the power of two), far inside the filters' range guards: no copy
+        return V, V
     with np.errstate(all="ignore"):
         S = np.ldexp(V, -e)
         exact = np.array_equal(np.ldexp(S, e), V)
@@ -391,7 +399,9 @@ def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> 
     decide are computed as in `_prepare`."""
     Vt, Vb = _scaled(V)
     n = len(F)
-    box = np.empty((n, 6), dtype=np.float64)
+    compact = getattr(kernels, "compact", False)
+    # C: float32 boxes rounded outwards (they only pick candidates; 24 bytes a face fewer)
+    box = np.empty((n, 6), dtype=np.float32 if compact else np.float64)
     ext = np.empty(n, dtype=np.float64)
     axis = np.empty(n, dtype=np.int8)
     orient = np.empty(n, dtype=np.int8)
@@ -406,7 +416,7 @@ def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> 
     if n_ok < 2:
         return None
     cell = _cell_size(ext if n_ok == n else ext[orient != 0], float((upper - origin).max()))
-    if getattr(kernels, "compact", False):
+    if compact:
         # C: the faces as given, in place (big meshes' faces come in spatial order from the
         # runner), with the filter's boxes and signs; the faces without area take no level
         level = ext.view(np.int64)
@@ -1050,12 +1060,11 @@ def _c_adapter(c: ModuleType) -> Any:
             np.frombuffer(native, dtype=np.bool_),
         )
 
-    def box_stats(box: FloatArray, orient: NDArray[np.int8]) -> tuple[int, FloatArray, FloatArray]:
+    def box_stats(
+        box: NDArray[Any], orient: NDArray[np.int8]
+    ) -> tuple[int, FloatArray, FloatArray]:
         n, lo, hi = c.si_box_stats(box, orient)
         return n, np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
-
-    def spatial_order(box: FloatArray, orient: Any, origin: Any, inv: float, dims: Any) -> Any:
-        return np.frombuffer(c.si_spatial_order(box, orient, origin, float(inv), dims), np.int64)
 
     def sort_pairs(keys: IntArray, vals: IntArray) -> tuple[IntArray, IntArray]:
         k, v = c.si_sort_pairs(np.ascontiguousarray(keys, np.int64), np.ascontiguousarray(vals))
@@ -1103,7 +1112,6 @@ def _c_adapter(c: ModuleType) -> Any:
         face_filter=c.si_face_filter,
         box_stats=box_stats,
         sort_pairs=sort_pairs,
-        spatial_order=spatial_order,
         face_levels=face_levels,
         slab_faces=slab_faces,
         level_entries=level_entries,

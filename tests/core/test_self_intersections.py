@@ -604,18 +604,27 @@ def test_compiled_prepare_equals_numpy(seed, monkeypatch):
             got = si._subset(got, np.flatnonzero(got.level != si.NO_LEVEL))
         order = np.argsort(got.grp)
         np.testing.assert_array_equal(got.grp[order], ref.grp)
-        for name in ("idx", "pos", "box", "planes", "axis", "orient", "level", "posflat"):
+        same = ("idx", "pos", "planes", "axis", "orient", "posflat")
+        for name in same if compact else (*same, "box", "level"):
             a, b = getattr(got, name), getattr(ref, name)
             if name == "posflat":
                 a, b = a.reshape(-1, 3, 3), b.reshape(-1, 3, 3)
             np.testing.assert_array_equal(a[order], b, err_msg=name)
-        np.testing.assert_array_equal(got.boxT[:, order], ref.boxT)
         np.testing.assert_array_equal(got.planesT[:, order], ref.planesT)
+        if compact:  # float32 boxes: the nearest floats holding the exact boxes
+            box = got.box[order]
+            assert box.dtype == np.float32
+            lo, hi = ref.box[:, :3], ref.box[:, 3:]
+            assert (box[:, :3] <= lo).all() and (box[:, 3:] >= hi).all()
+            assert (np.nextafter(box[:, :3], np.float32(np.inf)) > lo).all()
+            assert (np.nextafter(box[:, 3:], np.float32(-np.inf)) < hi).all()
+            np.testing.assert_array_equal(got.origin, box[:, :3].min(axis=0))
+            np.testing.assert_array_equal(got.upper, box[:, 3:].max(axis=0))
+            continue
+        np.testing.assert_array_equal(got.boxT[:, order], ref.boxT)
         np.testing.assert_array_equal(got.origin, ref.origin)
         np.testing.assert_array_equal(got.upper, ref.upper)
         assert got.cell == ref.cell
-        if compact:
-            continue
         # spatial order: the faces' low corners' cells of level 0 are sorted
         inv, dims, _ = si._grid(got, 0)
         c = si._cell_coords(got.box[:, :3], got.origin, inv)
