@@ -1547,30 +1547,32 @@ cell_of(double x, double origin, double inv)
     return (int64_t)floor((x - origin) * inv);
 }
 
-/* face_levels(ext f64 (n), orient i8 (n), cell): each face's grid level, written over its
- * extent as int64 (the same buffer): ceil(log2(ext / cell)) clipped at 0, as gather_faces
- * computes it, and `none` for the faces that take no part (orient 0) */
+/* face_levels(ext f64 (n), orient i8 (n), cell, none, out level i8 (n)): each face's grid
+ * level, ceil(log2(ext / cell)) clipped at 0 (at most 41: cells are at least 2^-40 of the
+ * span), and `none` for the faces that take no part (orient 0) */
 static PyObject *
 si_face_levels(PyObject *self, PyObject *args)
 {
-    Py_buffer extb, orib;
+    Py_buffer extb, orib, lvlb;
     double cell;
-    long long none;
+    int none;
     Py_ssize_t n;
-    if (!PyArg_ParseTuple(args, "w*y*dL", &extb, &orib, &cell, &none)) {
+    if (!PyArg_ParseTuple(args, "y*y*diw*", &extb, &orib, &cell, &none, &lvlb)) {
         return NULL;
     }
     PyObject *result = NULL;
-    if (check_len(&extb, 8, 1, &n, "ext") < 0 || check_exact(&orib, n, "orient") < 0) {
+    if (check_len(&extb, 8, 1, &n, "ext") < 0 || check_exact(&orib, n, "orient") < 0 ||
+        check_exact(&lvlb, n, "level") < 0) {
         goto done;
     }
-    double *ext = (double *)extb.buf;
-    int64_t *lvl = (int64_t *)extb.buf;
+    const double *ext = (const double *)extb.buf;
+    int8_t *lvl = (int8_t *)lvlb.buf;
     const int8_t *orient = (const int8_t *)orib.buf;
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t f = 0; f < n; f++) {
         double q = ext[f] / cell;
-        lvl[f] = orient[f] == 0 ? (int64_t)none : (q > 1.0 ? (int64_t)ceil(log2(q)) : 0);
+        int64_t l = q > 1.0 ? (int64_t)ceil(log2(q)) : 0;
+        lvl[f] = (int8_t)(orient[f] == 0 ? none : (l < none ? l : none - 1));
     }
     Py_END_ALLOW_THREADS
     result = Py_None;
@@ -1578,6 +1580,7 @@ si_face_levels(PyObject *self, PyObject *args)
 done:
     PyBuffer_Release(&extb);
     PyBuffer_Release(&orib);
+    PyBuffer_Release(&lvlb);
     return result;
 }
 
@@ -1585,12 +1588,12 @@ done:
 
 typedef struct {
     const float *box;
-    const int64_t *level;
+    const int8_t *level;
     int64_t n, lv;
     double origin[3], inv;
     int64_t dims[3];
     int64_t z0, z1; /* the slab of cells iz in [z0, z1) (all: 0, dims[2]) */
-    const int64_t *sel; /* the faces to read (NULL: all), nsel of them */
+    const int32_t *sel; /* the faces to read (NULL: all), nsel of them */
     int64_t nsel;
 } grid_t;
 
@@ -1609,12 +1612,12 @@ parse_grid(grid_t *g, Py_buffer *box, Py_buffer *level, Py_ssize_t lv, Py_buffer
            Py_buffer *dim)
 {
     Py_ssize_t n;
-    if (check_len(box, 4, 6, &n, "box") < 0 || check_exact(level, 8 * n, "level") < 0 ||
+    if (check_len(box, 4, 6, &n, "box") < 0 || check_exact(level, n, "level") < 0 ||
         check_exact(org, 24, "origin") < 0 || check_exact(dim, 24, "dims") < 0) {
         return -1;
     }
     g->box = (const float *)box->buf;
-    g->level = (const int64_t *)level->buf;
+    g->level = (const int8_t *)level->buf;
     g->n = n;
     g->lv = lv;
     memcpy(g->origin, org->buf, 24);
@@ -1640,14 +1643,17 @@ parse_sel(grid_t *g, Py_buffer *sel)
     if (sel->obj == NULL) {
         return 0;
     }
-    if (check_len(sel, 8, 1, &m, "faces") < 0) {
+    if (check_len(sel, 4, 1, &m, "faces") < 0) {
         return -1;
     }
-    if (!ids_in_range((const int64_t *)sel->buf, m, g->n)) {
-        out_of_range("grid faces");
-        return -1;
+    const int32_t *ids = (const int32_t *)sel->buf;
+    for (Py_ssize_t q = 0; q < m; q++) {
+        if (ids[q] < 0 || ids[q] >= g->n) {
+            out_of_range("grid faces");
+            return -1;
+        }
     }
-    g->sel = (const int64_t *)sel->buf;
+    g->sel = ids;
     g->nsel = m;
     return 0;
 }
@@ -1676,7 +1682,8 @@ si_slab_faces(PyObject *self, PyObject *args)
     double inv;
     grid_t g;
     PyObject *result = NULL, *o_starts = NULL, *o_faces = NULL;
-    int64_t *starts = NULL, *faces = NULL;
+    int64_t *starts = NULL;
+    int32_t *faces = NULL;
     if (!PyArg_ParseTuple(args, "y*y*ny*dy*y*", &box, &level, &lv, &org, &inv, &dim, &cutb)) {
         return NULL;
     }
@@ -1693,8 +1700,8 @@ si_slab_faces(PyObject *self, PyObject *args)
             S = -1;
         }
     }
-    if (S < 1) {
-        PyErr_SetString(PyExc_ValueError, "slab_faces: cuts must be increasing");
+    if (S < 1 || g.n >= ((int64_t)1 << 31)) {
+        PyErr_SetString(PyExc_ValueError, "slab_faces: cuts must be increasing, faces < 2^31");
         goto done;
     }
     o_starts = new_buffer((S + 1) * 8, (void **)&starts);
@@ -1729,7 +1736,7 @@ si_slab_faces(PyObject *self, PyObject *args)
                     starts[s + 1]++;
                 }
                 else {
-                    faces[starts[s]++] = f;
+                    faces[starts[s]++] = (int32_t)f;
                 }
             }
         }
@@ -1739,7 +1746,7 @@ si_slab_faces(PyObject *self, PyObject *args)
                 starts[s + 1] += starts[s];
             }
             total = starts[S];
-            o_faces = new_buffer(total * 8, (void **)&faces);
+            o_faces = new_buffer(total * 4, (void **)&faces);
             if (o_faces == NULL) {
                 goto done;
             }
@@ -2200,9 +2207,9 @@ static PyMethodDef methods[] = {
     {"si_sort_pairs", si_sort_pairs, METH_VARARGS,
      "= sort_pairs(keys, vals) -> (keys, vals) int64 bytes, stably by key"},
     {"si_face_levels", si_face_levels, METH_VARARGS,
-     "face_levels(ext f64 -> level i64 in place, orient, cell, none)"},
+     "face_levels(ext f64, orient i8, cell, none, out level i8)"},
     {"si_slab_faces", si_slab_faces, METH_VARARGS,
-     "slab_faces(box, level, lv, origin, inv, dims, cuts) -> (starts, faces) int64 bytes"},
+     "slab_faces(box, level, lv, origin, inv, dims, cuts) -> (starts i64, faces i32) bytes"},
     {"si_level_entries", si_level_entries, METH_VARARGS,
      "= level_entries(box, level, lv, origin, inv, dims[, z0, z1, faces]) -> 4"
      " bytearrays (the slab of cells z0 <= iz < z1 only, of these faces only)"},

@@ -193,7 +193,7 @@ class _Mesh:
     axis: NDArray[np.int8]  # (K,) axis dropped by the face's exact 2D projection
     orient: NDArray[np.int8]  # (K,) exact sign of the face's orientation in that projection
     grp_: IntArray | None  # (K,) group id (None: the face ids themselves)
-    level: IntArray  # (K,) grid level (NO_LEVEL: takes no part)
+    level: NDArray[Any]  # (K,) grid level (NO_LEVEL: takes no part; C path: int8)
     origin: FloatArray  # (3,) low corner of all boxes
     upper: FloatArray  # (3,) high corner of all boxes
     cell: float  # cell size of level 0
@@ -419,8 +419,8 @@ def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> 
     if compact:
         # C: the faces as given, in place (big meshes' faces come in spatial order from the
         # runner), with the filter's boxes and signs; the faces without area take no level
-        level = ext.view(np.int64)
-        kernels.face_levels(ext, orient, cell, NO_LEVEL)
+        level = np.empty(n, dtype=np.int8)
+        kernels.face_levels(ext, orient, cell, NO_LEVEL, level)
         del ext
         return _Mesh(
             idx=F,
@@ -1074,10 +1074,10 @@ def _c_adapter(c: ModuleType) -> Any:
         box: Any, level: Any, lv: int, origin: Any, inv: float, dims: Any, cuts: Any
     ) -> tuple[IntArray, IntArray]:
         raw = c.si_slab_faces(box, level, int(lv), origin, float(inv), dims, cuts)
-        return np.frombuffer(raw[0], dtype=np.int64), np.frombuffer(raw[1], dtype=np.int64)
+        return np.frombuffer(raw[0], dtype=np.int64), np.frombuffer(raw[1], dtype=np.int32)
 
-    def face_levels(ext: FloatArray, orient: Any, cell: float, none: int) -> None:
-        c.si_face_levels(ext, orient, float(cell), int(none))
+    def face_levels(ext: FloatArray, orient: Any, cell: float, none: int, out: Any) -> None:
+        c.si_face_levels(ext, orient, float(cell), int(none), out)
 
     def level_entries(
         box: Any, level: Any, lv: int, origin: Any, inv: float, dims: Any, *slab: int
@@ -1227,9 +1227,9 @@ def _undecided_pairs(mesh: _Mesh, undecided: IntArray) -> list[IntArray]:
 
 
 #: native faces per slab of cells (the C path's grid is bucketed one z-slab at a time)
-SLAB_FACES = 1 << 19
+SLAB_FACES = 1 << 18
 #: cells per slab bucketed by a counting sort (4 + 1 bytes a cell), else by a radix sort
-SLAB_CELLS = 1 << 22
+SLAB_CELLS = 1 << 20
 #: levels with this many native faces are cut into at least this many slabs per thread
 SLABS_PER_WORKER = 4
 
@@ -1275,8 +1275,8 @@ def _slab_pairs(kernels: Any, mesh: _Mesh, levels: list[int]) -> list[IntArray]:
 
     def level_tasks(lv: int) -> list[tuple[Any, ...]]:
         cuts = _slab_cuts(mesh, lv, int(counts[lv]), workers)
-        if len(cuts) == 2:
-            return [(lv, int(cuts[0]), int(cuts[1]), None)]
+        if len(cuts) == 2 or len(mesh.box) >= 1 << 31:  # (slab lists: int32 face ids)
+            return [(lv, int(a), int(b), None) for a, b in itertools.pairwise(cuts.tolist())]
         inv, dims, _ = _grid(mesh, lv)
         grid = (mesh.box, mesh.level, lv, mesh.origin, inv, np.array(dims, dtype=np.int64))
         starts, faces = kernels.slab_faces(*grid, cuts)
