@@ -416,6 +416,15 @@ edge_table(PyObject *self, PyObject *args)
         goto done;
     }
     o_order = PyByteArray_FromStringAndSize((const char *)order, (Py_ssize_t)(n * 8));
+    if (!o_order) {
+        goto done;
+    }
+    /* the sorted order and keys go back before the outputs are allocated (the fill reads the
+     * copy, and recomputes each half-edge's key from the faces) */
+    free(order);
+    order = NULL;
+    free(key);
+    key = NULL;
     o_starts = new_buffer(n_edges * 8, (void **)&starts);
     o_count = new_buffer(n_edges * 8, (void **)&edge_count);
     o_hee = new_buffer(n * 8, (void **)&hee);
@@ -426,26 +435,27 @@ edge_table(PyObject *self, PyObject *args)
     o_h2 = new_buffer(n_manifold * 8, (void **)&h2);
     o_same = new_buffer(n_manifold, (void **)&same_way);
     o_pillow = new_buffer(n_manifold, (void **)&pillow);
-    if (!o_order || !o_starts || !o_count || !o_hee || !o_edges || !o_first || !o_me || !o_h1 ||
-        !o_h2 || !o_same || !o_pillow) {
+    if (!o_starts || !o_count || !o_hee || !o_edges || !o_first || !o_me || !o_h1 || !o_h2 ||
+        !o_same || !o_pillow) {
         goto done;
     }
-    free(order); /* copied into o_order: its memory goes back before the fill */
-    order = NULL;
     Py_BEGIN_ALLOW_THREADS
     const int64_t *ord = (const int64_t *)PyByteArray_AS_STRING(o_order);
     int64_t edge = -1, m = 0;
     for (int64_t v = 0; v < nv; v++) {
-        int64_t s = start[v], e = start[v + 1];
+        int64_t s = start[v], e = start[v + 1], prev = -1;
         for (int64_t j = s; j < e; j++) {
-            if (j == s || key[j] != key[j - 1]) {
+            int64_t i = ord[j], f = i / 3, k = i % 3;
+            int64_t kj = max64(faces[i], faces[3 * f + (k + 1) % 3]); /* = key[j] */
+            if (j == s || kj != prev) {
                 edge++;
                 starts[edge] = j;
                 edges[2 * edge] = v;
-                edges[2 * edge + 1] = key[j];
-                first_half[edge] = ord[j];
+                edges[2 * edge + 1] = kj;
+                first_half[edge] = i;
             }
-            hee[ord[j]] = edge;
+            prev = kj;
+            hee[i] = edge;
         }
     }
     for (int64_t ed = 0; ed < n_edges; ed++) {

@@ -318,6 +318,9 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
 
     boundary_halves = order[starts[edge_count == 1]]
     del order, starts  # big meshes: the fans need the memory
+    if _fans_in_c(src.size, n_vertices):  # they read none of the manifold pairs: free them
+        h1 = h2 = np.zeros(0, dtype=np.int64)
+        same_way = np.zeros(0, dtype=bool)
     fans, loops = _fans_and_loops(
         src, boundary_halves, edge_count, h1, h2, same_way, half_edge_edge, n_vertices
     )
@@ -416,6 +419,11 @@ def _rotation_fans(
     return np.where(terminal[succ], succ, label)
 
 
+def _fans_in_c(n_corners: int, n_vertices: int) -> bool:
+    """Whether `_fans_and_loops` finds the fans by the C kernel (from the faces alone)."""
+    return 0 < n_corners < 2**31 and n_vertices < 2**31 and kernels.wanted(n_corners)
+
+
 def _fans_and_loops(
     src: np.ndarray,
     bh: np.ndarray,
@@ -438,7 +446,7 @@ def _fans_and_loops(
         return h + np.where(h % 3 == 2, -2, 1)
 
     fan_label, n_fans, fan_vertex = None, None, None
-    if 0 < src.size < 2**31 and n_vertices < 2**31 and kernels.wanted(src.size):
+    if _fans_in_c(src.size, n_vertices):
         fan_label, n_fans, fan_vertex = kernels.corner_fans(src.reshape(-1, 3), n_vertices)
     elif src.size and not same_way.any():
         largest = int(np.bincount(src).max())  # corners at one vertex bound any fan's length
