@@ -2193,6 +2193,56 @@ done:
     return result;
 }
 
+/* bounding_box(points f64 (V,3), used u8 (V or 0: all)) -> (ok, (lo xyz), (hi xyz)) over the
+ * used points in one pass. ok = 0 where numpy's reduction must decide: a non-finite
+ * coordinate, no used point, or a zero in a corner (whose sign the reduction order picks) */
+static PyObject *
+bounding_box(PyObject *self, PyObject *args)
+{
+    Py_buffer pb, ub;
+    Py_ssize_t nv, nu;
+    PyObject *result = NULL;
+    if (!PyArg_ParseTuple(args, "y*y*", &pb, &ub)) {
+        return NULL;
+    }
+    if (check_len(&pb, 8, 3, &nv, "points") < 0 || check_len(&ub, 1, 1, &nu, "used") < 0) {
+        goto done;
+    }
+    if (nu != 0 && nu != nv) {
+        PyErr_SetString(PyExc_ValueError, "bounding_box: used is not one per point");
+        goto done;
+    }
+    const double *P = (const double *)pb.buf;
+    const uint8_t *used = nu ? (const uint8_t *)ub.buf : NULL;
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    int finite = 1;
+    int64_t count = 0;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t v = 0; v < nv; v++) {
+        if (used && !used[v]) {
+            continue;
+        }
+        count++;
+        for (int c = 0; c < 3; c++) {
+            double x = P[3 * v + c];
+            finite &= isfinite(x) != 0;
+            lo[c] = x < lo[c] ? x : lo[c];
+            hi[c] = x > hi[c] ? x : hi[c];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    int ok = finite && count > 0;
+    for (int c = 0; c < 3; c++) {
+        ok = ok && lo[c] != 0.0 && hi[c] != 0.0;
+    }
+    result = Py_BuildValue("O(ddd)(ddd)", ok ? Py_True : Py_False, lo[0], lo[1], lo[2], hi[0],
+                           hi[1], hi[2]);
+done:
+    PyBuffer_Release(&pb);
+    PyBuffer_Release(&ub);
+    return result;
+}
+
 /* ------------------------------------------------------------------------------ module */
 
 static PyMethodDef methods[] = {
@@ -2210,6 +2260,8 @@ static PyMethodDef methods[] = {
     {"corner_fans", corner_fans, METH_VARARGS,
      "corner_fans(faces (F,3) i64, n_vertices) -> (fan of corner i32 bytes, count, fan vertex"
      " i64 bytes)"},
+    {"bounding_box", bounding_box, METH_VARARGS,
+     "bounding_box(points (V,3) f64, used (V or 0) bool) -> (ok, lo xyz, hi xyz)"},
     {"si_face_filter", si_face_filter, METH_VARARGS,
      "= _numba_self_intersections.face_filter(Vt, Vb, F, f0, f1, box, ext, axis, orient)"},
     {"si_box_stats", si_box_stats, METH_VARARGS,

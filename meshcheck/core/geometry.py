@@ -35,15 +35,22 @@ class Geometry:
 def measure(vertices: np.ndarray, faces: np.ndarray, used: np.ndarray) -> Geometry:
     """Measure triangles `faces` over `vertices`; `used` marks vertices that faces reference."""
     with np.errstate(all="ignore"):
-        points = vertices[used] if not used.all() else vertices
-        finite = bool(np.isfinite(points).all())
-        if points.size:
-            bbox_min, bbox_max = points.min(axis=0), points.max(axis=0)
+        # one C pass over the used vertices where it gives numpy's answer, else numpy's
+        box = kernels.bounding_box(vertices, used) if kernels.wanted(faces.shape[0]) else None
+        if box is not None:
+            (bbox_min, bbox_max), finite = box, True
+            n_points = 1
         else:
-            bbox_min = bbox_max = np.zeros(3)
+            points = vertices[used] if not used.all() else vertices
+            finite = bool(np.isfinite(points).all())
+            n_points = points.size
+            if points.size:
+                bbox_min, bbox_max = points.min(axis=0), points.max(axis=0)
+            else:
+                bbox_min = bbox_max = np.zeros(3)
         centre = (bbox_min + bbox_max) / 2 if finite else np.zeros(3)
         diagonal = float(np.linalg.norm(bbox_max - bbox_min)) if finite else float("nan")
-        extent = float((bbox_max - bbox_min).max()) if finite and points.size else 0.0
+        extent = float((bbox_max - bbox_min).max()) if finite and n_points else 0.0
         tiny_extent = extent != 0.0 and extent < 2.0**-500  # squared edges would underflow
         if kernels.wanted(faces.shape[0]):
             twice_area, lengths, angle_sum, cross, volume_terms, all_finite = kernels.face_measures(

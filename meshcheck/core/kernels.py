@@ -222,7 +222,12 @@ def _c_backend(c: ModuleType) -> SimpleNamespace:
         c.faces_by_first_vertex(rank, faces, order, out)
         return order, out
 
+    def bounding_box(points: np.ndarray, used: np.ndarray) -> tuple[bool, tuple, tuple]:
+        ok, lo, hi = c.bounding_box(points, used.view(np.uint8))
+        return bool(ok), lo, hi
+
     return SimpleNamespace(
+        bounding_box=bounding_box,
         group_rows=group_rows,
         edge_table=edge_table,
         components=components,
@@ -276,6 +281,18 @@ def face_measures(points: np.ndarray, faces: np.ndarray, centre: np.ndarray) -> 
         np.ascontiguousarray(faces, dtype=np.int64),
         np.ascontiguousarray(centre, dtype=np.float64),
     )
+
+
+def bounding_box(points: np.ndarray, used: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(min, max) of the used rows of (V, 3) points in one pass, = numpy's `min(axis=0)` and
+    `max(axis=0)` of `points[used]`; None where those must decide (no C kernels, non-finite
+    or no used points, a zero in a corner: its sign is the reduction order's)."""
+    if not (_use_c() and c_available()):
+        return None
+    ok, lo, hi = _compiled().bounding_box(
+        np.ascontiguousarray(points, dtype=np.float64), np.ascontiguousarray(used, dtype=bool)
+    )
+    return (np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)) if ok else None
 
 
 def faces_by_first_vertex(rank: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -183,9 +183,10 @@ def self_intersection_summary(pairs: NDArray[Any], n_groups: int) -> tuple[int, 
 class _Mesh:
     """The faces that take part (renumbered 0..K-1) and what the tests need of them.
 
-    The C path keeps no per-face corners or plane terms (152 bytes a face): its kernels
-    compute them from `vt` per candidate pair, and `pos` / `planes` are then computed on
-    first use (`_subset` gives the exact fallback the few faces it needs)."""
+    The C path keeps the faces in place (those without area at level NO_LEVEL) and no
+    per-face corners or plane terms (152 bytes a face): its kernels compute them from `vt`
+    per candidate pair, and `pos` / `planes` are computed on first use (`_subset` gives the
+    exact fallback the few faces it needs)."""
 
     idx: IntArray  # (K, 3) vertex indices
     box: NDArray[Any]  # (K, 6) lo xyz, hi xyz (C path: float32, rounded outwards)
@@ -200,6 +201,7 @@ class _Mesh:
     vt: FloatArray  # (V, 3) the vertices the tests use (power-of-two scaled, exact)
     pos_: FloatArray | None = None  # (K, 3, 3) vt[idx], when kept
     planes_: FloatArray | None = None  # (K, 10) predicates.plane_terms of pos, when kept
+    planesT_: FloatArray | None = None  # (10, K) planes_.T made contiguous, when kept
 
     @property
     def grp(self) -> IntArray:
@@ -231,7 +233,7 @@ class _Mesh:
     @property
     def planesT(self) -> FloatArray:
         """(10, K) the plane terms, one row per term."""
-        return self.planes.T
+        return self.planes.T if self.planesT_ is None else self.planesT_
 
 
 def _subset(mesh: _Mesh, faces: IntArray) -> _Mesh:
@@ -388,12 +390,14 @@ def _prepare(V: FloatArray, F: IntArray, g: IntArray) -> _Mesh | None:
         vt=V,
         pos_=np.ascontiguousarray(P),
         planes_=np.ascontiguousarray(planes),
+        planesT_=np.ascontiguousarray(planes.T),
     )
 
 
 def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> _Mesh | None:
-    """= `_prepare` through the compiled kernels, the faces renumbered in spatial order (the
-    same faces, hence the same answers; the group ids map the pairs back).
+    """= `_prepare` through the compiled kernels: numba's renumber the faces in spatial order
+    (the same faces, hence the same answers; the group ids map the pairs back), the C path
+    keeps them in place with float32 boxes (see `_Mesh`).
 
     Big meshes are split over a few threads. The exact axes of the faces the filter cannot
     decide are computed as in `_prepare`."""

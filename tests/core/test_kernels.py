@@ -311,3 +311,37 @@ def test_a_big_file_under_a_memory_limit_fails_cleanly(tmp_path) -> None:
     )
     assert tight.returncode == 1 and "MC008" in tight.stdout, tight.stdout + tight.stderr
     assert "OpenBLAS" not in tight.stderr and "Traceback" not in tight.stderr, tight.stderr
+
+
+@pytest.mark.parametrize("case", ["unused", "zero corner", "nan", "inf", "signed zeros"])
+def test_bounding_box_is_identical(monkeypatch, compiled_path, case) -> None:
+    """The fused bounding-box pass (C) gives numpy's corners and finiteness, unused vertices
+    left out; where numpy's reduction must decide (a zero corner, NaN, inf) it does."""
+    verts, faces = torus(30, 20)
+    verts = verts * 3.0 + 7.0
+    extra = np.array([[1e9, -1e9, 1e9], [-1e9, 1e9, -1e9]])  # unused: no face uses them
+    verts = np.vstack([verts, extra])
+    if case == "zero corner":
+        verts[:-2, 2] -= verts[:-2, 2].min()
+    elif case == "signed zeros":
+        verts[:-2, 0] -= verts[:-2, 0].min()
+        verts[faces[0, 0], 0] = -0.0
+    elif case == "nan":
+        verts[faces[3, 1], 1] = np.nan
+    elif case == "inf":
+        verts[faces[3, 1], 2] = -np.inf
+    used = np.zeros(len(verts), dtype=bool)
+    used[faces.reshape(-1)] = True
+    plain, compiled = _both(
+        monkeypatch, compiled_path, lambda: geometry.measure(verts, faces, used)
+    )
+    for name in ("bbox_min", "bbox_max"):
+        x, y = getattr(plain, name), getattr(compiled, name)
+        np.testing.assert_array_equal(x, y, err_msg=name)
+        np.testing.assert_array_equal(np.signbit(x), np.signbit(y), err_msg=name)
+    assert plain.finite == compiled.finite
+    assert plain.diagonal == compiled.diagonal or (
+        np.isnan(plain.diagonal) and np.isnan(compiled.diagonal)
+    )
+    if case == "unused":
+        assert kernels.bounding_box(verts, used) is not None or compiled_path != "c"
