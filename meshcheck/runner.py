@@ -254,14 +254,15 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
     if tri.shape[0] >= locality_min_faces():
         tri, analysed, file_vertex = _reorder(mesh, tri, analysed, file_vertex)
         clock.lap("reorder")
-    early = _early_crossings(mesh.vertices[file_vertex], tri, options)
+    points = mesh.vertices[file_vertex]  # welded positions: one copy for every pass below
+    early = _early_crossings(points, tri, options)
     topo = topology.build(tri, welded.n_welded)
     # "earlier" means earlier in the file; `analysed` holds each face's file position
     duplicate = topology.repeated_faces(tri, topo.twin_candidates, analysed)
     clock.lap("topology")
     used = np.zeros(welded.n_welded, dtype=bool)
     used[tri.reshape(-1)] = True
-    geom = geometry.measure(mesh.vertices[file_vertex], tri, used)
+    geom = geometry.measure(points, tri, used)
     zero_area = _zero_area(geom, options)
     clock.lap("geometry")
     repeats = None
@@ -271,7 +272,7 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
     if early is not None and not duplicate.size and geom.finite:
         crossing = early.result()
     else:
-        crossing = _crossings(mesh.vertices[file_vertex], tri, geom.finite, options, None, repeats)
+        crossing = _crossings(points, tri, geom.finite, options, None, repeats)
     clock.lap("self_intersections")
     file_stats = stats.compute(
         mesh,
@@ -297,6 +298,7 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
         duplicate_faces=duplicate,
         zero_area=zero_area,
         file_vertex=file_vertex,
+        points=points,
         crossings=crossing,
     )
     return ctx
