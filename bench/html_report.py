@@ -23,22 +23,11 @@ import time
 from pathlib import Path
 
 from bench import meshes
+from scripts.chromium import find_chromium, flags
 
 BENCH = Path(__file__).resolve().parent
 REPO = BENCH.parent
-FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--hide-scrollbars",
-    "--window-size=1200,800",
-    "--virtual-time-budget=10000",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-)
+FLAGS = flags(1200, 800)
 
 
 def wall(command: list[str], repeat: int) -> float:
@@ -52,7 +41,7 @@ def wall(command: list[str], repeat: int) -> float:
 
 def browser_open(page: Path, repeat: int) -> tuple[float, str]:
     """(best wall seconds of Chromium opening the page, the viewer status it reached)."""
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    browser = find_chromium()
     if browser is None:
         return float("nan"), "no chromium"
     best, status = float("inf"), "?"

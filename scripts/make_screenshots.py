@@ -16,23 +16,13 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 FIXTURE = REPO / "fixtures" / "fin.obj"
 TARGET = REPO / "docs" / "images" / "report.png"
-FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--hide-scrollbars",
-    "--window-size=1200,760",
-    "--virtual-time-budget=10000",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-)
 
 
 def main() -> int:
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    sys.path.insert(0, str(REPO))  # run as a script: the repository's modules
+    from scripts.chromium import find_chromium, flags
+
+    browser = find_chromium()
     if browser is None:
         print("needs Chromium (apt-get install chromium)", file=sys.stderr)
         return 1
@@ -47,7 +37,13 @@ def main() -> int:
         shot = Path(work) / "shot.png"
         profile = Path(work) / "profile"
         subprocess.run(
-            [browser, *FLAGS, f"--user-data-dir={profile}", f"--screenshot={shot}", page.as_uri()],
+            [
+                browser,
+                *flags(1200, 760),
+                f"--user-data-dir={profile}",
+                f"--screenshot={shot}",
+                page.as_uri(),
+            ],
             check=True,
             capture_output=True,
             timeout=120,

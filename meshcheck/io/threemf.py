@@ -19,10 +19,12 @@ one Python object per element.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import posixpath
 import re
 import zipfile
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 from xml.etree import ElementTree
@@ -85,12 +87,19 @@ class _Part:
     spans: list[Span] = field(default_factory=list)
 
 
-def read_3mf(data: bytes, max_faces: int | None = None) -> Mesh:
-    """Read a 3MF archive into a Mesh: every build item, placed and merged."""
+@contextlib.contextmanager
+def _malformed_is_mc001() -> Iterator[None]:
+    """Any structural surprise in a hostile archive is MC001 naming it, never a traceback."""
     try:
-        return _read_archive(data, max_faces)
+        yield
     except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError) as error:
         raise MeshReadError("MC001", f"malformed 3MF: {type(error).__name__}: {error}") from None
+
+
+def read_3mf(data: bytes, max_faces: int | None = None) -> Mesh:
+    """Read a 3MF archive into a Mesh: every build item, placed and merged."""
+    with _malformed_is_mc001():
+        return _read_archive(data, max_faces)
 
 
 def _read_archive(data: bytes, max_faces: int | None) -> Mesh:
@@ -152,10 +161,8 @@ class Container:
 
 def mesh_objects(data: bytes, max_faces: int | None = None) -> Container:
     """The mesh objects the build of a 3MF places, each once, with where their lists are."""
-    try:
+    with _malformed_is_mc001():
         return _mesh_objects(data, max_faces)
-    except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError) as error:
-        raise MeshReadError("MC001", f"malformed 3MF: {type(error).__name__}: {error}") from None
 
 
 def _mesh_objects(data: bytes, max_faces: int | None) -> Container:

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import shutil
 import struct
 import subprocess
 import zlib
@@ -24,31 +23,10 @@ from meshcheck.options import CheckOptions
 from meshcheck.report import html, summarize
 from meshcheck.report.view import defect_view
 from meshcheck.runner import check_path
+from scripts.chromium import BROWSERS, find_chromium, flags
 from tests.conftest import FIXTURES
 
-BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
-FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--hide-scrollbars",
-    "--window-size=800,600",
-    "--virtual-time-budget=10000",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    # software WebGL (SwiftShader) is opt-in in recent Chromium; older ones ignore the flag
-    "--enable-unsafe-swiftshader",
-)
-
-
-def find_chromium() -> str | None:
-    for candidate in ("/usr/bin/chromium", *BROWSERS):
-        found = shutil.which(candidate)
-        if found:
-            return found
-    return None
+FLAGS = flags(800, 600)
 
 
 CHROMIUM = find_chromium()
