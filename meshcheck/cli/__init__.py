@@ -27,7 +27,8 @@ def main() -> None:
     genus, self-intersections — with stable check codes, JSON reports and exact exit codes."""
 
 
-for _command in (check, fix, render, rules, explain):
+_COMMANDS: tuple[click.Command, ...] = (check, fix, render, rules, explain)
+for _command in _COMMANDS:
     main.add_command(_command)
 
 

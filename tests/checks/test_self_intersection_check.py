@@ -74,7 +74,7 @@ def test_cli_flag_and_config_key(tmp_path: Path) -> None:
     assert configured.exit_code == 0, configured.output
     (tmp_path / "meshcheck.toml").write_text('self-intersections = "no"\n')
     bad = runner.invoke(main, ["check", "--no-cache", str(target)])
-    assert bad.exit_code == 2 and "self-intersections must be true or false" in bad.output
+    assert bad.exit_code == 2 and "self-intersections must be true or false" in bad.stderr
 
 
 def write_obj(path: Path, vertices: list, faces: list) -> str:
