@@ -82,6 +82,8 @@ def subdivide(verts: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 def rocker_arm(levels: int = 3, source: Path | None = None, out: Path | None = None) -> Path:
     """The subdivided rocker arm as binary STL (cached in bench/.cache)."""
+    if source is None and out is None:  # the bench's own copy, shared with `python -m bench`
+        return real_cases(CACHE, f"rocker-arm:{levels}")[0].path
     src = source or find_source()
     path = out or CACHE / f"rocker_arm_x{4**levels}.stl"
     manifest = path.with_suffix(".json")

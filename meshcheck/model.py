@@ -47,6 +47,18 @@ class Finding:
     count: int
     sample: tuple[int, ...]
 
+    @classmethod
+    def from_dict(cls, record: dict[str, Any]) -> Finding:
+        """A finding from its JSON record (the cache's, an object record's)."""
+        return cls(
+            record["code"],
+            record["name"],
+            Severity.parse(record["severity"]),
+            record["message"],
+            int(record["count"]),
+            tuple(int(i) for i in record["sample"]),
+        )
+
     def to_dict(self) -> dict:
         return {
             "code": self.code,
@@ -79,17 +91,7 @@ class FileReport:
     @classmethod
     def from_dict(cls, record: dict[str, Any]) -> FileReport:
         """Rebuild a report from its JSON record (the cache stores these)."""
-        findings = tuple(
-            Finding(
-                f["code"],
-                f["name"],
-                Severity.parse(f["severity"]),
-                f["message"],
-                int(f["count"]),
-                tuple(int(i) for i in f["sample"]),
-            )
-            for f in record["findings"]
-        )
+        findings = tuple(Finding.from_dict(f) for f in record["findings"])
         return cls(
             path=record["path"],
             status=record["status"],

@@ -145,33 +145,27 @@ def _analyse(
         return _with_objects(_analyse_mesh(path, options, mesh, clock), path, options, mesh)
     ctx = _context(path, options, mesh, clock)
     report = _checked(ctx, clock)
-    if views:
-        _keep_view(views, report, ctx)
-    if thumbs:
-        _keep_thumbnail(thumbs, report, ctx)
+    _keep_pictures(views, thumbs, report, ctx)
     del ctx  # a container's objects are analysed next, one at a time
     return _with_objects(report, path, options, mesh)
 
 
-def _keep_view(folder: str, report: FileReport, ctx: Any) -> None:
-    """Leave the analysis's view for the HTML page; a view that fails costs only the picture
-    (the page then analyses the file itself), never the report."""
+def _keep_pictures(views: str | None, thumbs: str | None, report: FileReport, ctx: Any) -> None:
+    """Leave the analysis's pictures: its view for the HTML page (`views`), its thumbnail
+    (`thumbs`). A picture that fails costs only itself (the page then analyses the file
+    itself), never the report."""
     import contextlib
 
-    from meshcheck.report.html import keep_view
+    if views:
+        from meshcheck.report.html import keep_view
 
-    with contextlib.suppress(Exception):
-        keep_view(folder, report, ctx)
+        with contextlib.suppress(Exception):
+            keep_view(views, report, ctx)
+    if thumbs:
+        from meshcheck.report.thumbnails import keep_thumbnail
 
-
-def _keep_thumbnail(folder: str, report: FileReport, ctx: Any) -> None:
-    """The file's picture for `--thumbnails`; a picture that fails costs only itself."""
-    import contextlib
-
-    from meshcheck.report.thumbnails import keep_thumbnail
-
-    with contextlib.suppress(Exception):
-        keep_thumbnail(folder, report, ctx)
+        with contextlib.suppress(Exception):
+            keep_thumbnail(thumbs, report, ctx)
 
 
 def _with_objects(report: FileReport, path: str, options: CheckOptions, mesh: Any) -> FileReport:
@@ -355,8 +349,9 @@ def _crossings(
     import numpy as np
 
     from meshcheck.core import crossings
+    from meshcheck.core.polygons import vertex_set_classes
 
-    rep = crossings.vertex_set_classes(*repeats) if repeats is not None else None
+    rep = vertex_set_classes(*repeats) if repeats is not None else None
     found = crossings.find(points, triangles, unit, rep)
     if unit is None:
         return found

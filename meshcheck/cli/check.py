@@ -191,15 +191,8 @@ def _thumbnails_kept(folder: str | None) -> Iterator[None]:
         os.makedirs(folder, exist_ok=True)
     except OSError as error:
         raise click.UsageError(f"--thumbnails {folder}: {error.strerror}") from None
-    before = os.environ.get(THUMBNAIL_DIR_ENV)
-    os.environ[THUMBNAIL_DIR_ENV] = os.path.abspath(folder)
-    try:
+    with _environment(THUMBNAIL_DIR_ENV, os.path.abspath(folder)):
         yield
-    finally:
-        if before is None:
-            os.environ.pop(THUMBNAIL_DIR_ENV, None)
-        else:
-            os.environ[THUMBNAIL_DIR_ENV] = before
 
 
 @contextlib.contextmanager
@@ -215,16 +208,26 @@ def _views_kept(fmt: str) -> Iterator[str | None]:
     from meshcheck.runner import VIEW_DIR_ENV
 
     folder = tempfile.mkdtemp(prefix="meshcheck-views-")
-    before = os.environ.get(VIEW_DIR_ENV)
-    os.environ[VIEW_DIR_ENV] = folder
     try:
-        yield folder
+        with _environment(VIEW_DIR_ENV, folder):
+            yield folder
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _environment(name: str, value: str) -> Iterator[None]:
+    """`name=value` in the environment for the run (workers, forked or spawned, see it), as it
+    was afterwards."""
+    before = os.environ.get(name)
+    os.environ[name] = value
+    try:
+        yield
     finally:
         if before is None:
-            os.environ.pop(VIEW_DIR_ENV, None)
+            os.environ.pop(name, None)
         else:
-            os.environ[VIEW_DIR_ENV] = before
-        shutil.rmtree(folder, ignore_errors=True)
+            os.environ[name] = before
 
 
 def _config(args: CheckArgs) -> Any:

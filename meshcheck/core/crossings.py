@@ -26,19 +26,6 @@ class Crossings:
     n_faces: int  # faces in at least one pair (the stat `self_intersecting_faces`)
 
 
-def vertex_set_classes(cycles: np.ndarray, sizes: np.ndarray, starts: np.ndarray) -> np.ndarray:
-    """For each unit (a vertex cycle), the first unit on the same vertex set (itself if none)."""
-    rep = np.arange(sizes.size, dtype=np.int64)
-    for size in np.unique(sizes):
-        ids = np.flatnonzero(sizes == size)
-        if ids.size < 2:
-            continue
-        rows = np.sort(cycles[starts[ids][:, None] + np.arange(size)], axis=1)
-        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
-        rep[ids] = ids[first[inverse.reshape(-1)]]
-    return rep
-
-
 def find(
     points: np.ndarray, triangles: np.ndarray, unit: np.ndarray | None, rep: np.ndarray | None
 ) -> Crossings:

@@ -254,19 +254,25 @@ def _centres(points: np.ndarray, cycles: np.ndarray, starts: np.ndarray, sizes: 
         return sums / sizes[:, None]
 
 
-def repeated_vertex_sets(cycles: np.ndarray, sizes: np.ndarray, starts: np.ndarray) -> np.ndarray:
-    """Polygons whose vertex set (with multiplicity) repeats an earlier polygon's, in file
-    order — one array operation per distinct polygon size."""
-    out = []
+def vertex_set_classes(cycles: np.ndarray, sizes: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """For each polygon (a vertex cycle), the first polygon in file order on the same vertex
+    set, with multiplicity (itself if none) — one array operation per distinct size."""
+    rep = np.arange(sizes.size, dtype=np.int64)
     for size in np.unique(sizes):
         ids = np.flatnonzero(sizes == size)
         if ids.size < 2:
             continue
         rows = np.sort(cycles[starts[ids][:, None] + np.arange(size)], axis=1)
         _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
-        later = np.arange(ids.size) != first[inverse.reshape(-1)]
-        out.append(ids[later])
-    return np.sort(np.concatenate(out)) if out else np.zeros(0, dtype=np.int64)
+        rep[ids] = ids[first[inverse.reshape(-1)]]
+    return rep
+
+
+def repeated_vertex_sets(cycles: np.ndarray, sizes: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Polygons whose vertex set (with multiplicity) repeats an earlier polygon's, in file
+    order."""
+    rep = vertex_set_classes(cycles, sizes, starts)
+    return np.flatnonzero(rep != np.arange(rep.size))
 
 
 def corner_angle_sums(shape: PolygonTopology, points: np.ndarray) -> np.ndarray:

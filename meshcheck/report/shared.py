@@ -38,19 +38,9 @@ def object_label(obj: dict[str, Any]) -> str:
 
 def findings_of(obj: dict[str, Any]) -> list[Any]:
     """An object record's findings as Finding records."""
-    from meshcheck.model import Finding, Severity
+    from meshcheck.model import Finding
 
-    return [
-        Finding(
-            f["code"],
-            f["name"],
-            Severity.parse(f["severity"]),
-            f["message"],
-            int(f["count"]),
-            tuple(f["sample"]),
-        )
-        for f in obj["findings"]
-    ]
+    return [Finding.from_dict(f) for f in obj["findings"]]
 
 
 def object_findings(report: Any) -> list[tuple[str, Any]]:
