@@ -118,11 +118,13 @@ FLAT_RATIO = 1e-9
 
 
 def drop_flat_shells(
-    vertices: FloatArray, faces: IntArray
+    vertices: FloatArray, faces: IntArray, thickness: float = 0.0
 ) -> tuple[FloatArray, IntArray, IntArray, IntArray, int]:
     """(vertices, faces, kept_faces, kept_vertices, dropped): the surface without its closed
-    shells that enclose no volume (|volume| ≤ FLAT_RATIO · area^(3/2)) — they bound nothing,
-    so the solid is the same without them. `kept_faces` and `kept_vertices` index the input."""
+    shells that enclose no volume (|volume| ≤ FLAT_RATIO · area^(3/2)), nor any whose mean
+    thickness 2 · |volume| / area is at most `thickness` (the distance below which the output's
+    precision cannot tell two sheets apart) — they bound nothing, so the solid is the same
+    without them. `kept_faces` and `kept_vertices` index the input."""
     F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     n = len(vertices)
     all_faces = np.arange(len(F), dtype=np.int64)
@@ -135,7 +137,7 @@ def drop_flat_shells(
     shells = int(label.max()) + 1
     area = np.bincount(label, np.linalg.norm(cross, axis=1) / 2, shells)
     volume = np.bincount(label, np.einsum("ij,ij->i", a, np.cross(b, c)) / 6, shells)
-    flat = np.abs(volume) <= FLAT_RATIO * area**1.5
+    flat = (np.abs(volume) <= FLAT_RATIO * area**1.5) | (2 * np.abs(volume) <= thickness * area)
     if not flat.any():
         return vertices, F, all_faces, all_vertices, 0
     kept_faces = np.flatnonzero(~flat[label])

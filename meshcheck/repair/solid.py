@@ -8,11 +8,18 @@ limited child process (`engines.libigl_remesh_job`): it sees only the cut faces,
 whole mesh. Attributes follow their faces (`steps.realign`): a face cut in pieces gives each
 piece its own data, a new vertex has none.
 
-Rounding: the cut points come back as float64 and are written in the output's precision
-(float32 for STL). The result is tested again with the exact crossing test in that precision;
-a rounding that made a new crossing is cut again from the rounded coordinates (up to
-`ROUNDS` times), and a result that still crosses is reported, so the proof refuses to call it
-a solid.
+Rounding (snap rounding): the cut points come back as float64 and are written in the
+output's precision (float32 for STL). An exact arrangement has slivers far below that precision
+(CAD models, which cross along edges, are full of them); rounded as they are, they fold and
+cross again, and cutting them again only makes smaller slivers. So each round first merges
+every cut point closer to a neighbour than `snap_distance` into it (`core.snap`: input
+vertices never move), then rounds, welds points that rounded to one position, separates
+touching pieces and drops shells flatter than the output can hold. The result is tested again
+with the exact crossing test in the output's precision; a round that still crosses is cut
+again from the rounded coordinates with a larger snap distance (up to `ROUNDS` times), a round
+that merged points into an edge of more than two faces is classified again (a merged sheet
+can end up inside the solid), and a result that still crosses is reported, so the proof
+refuses to call it a solid.
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ from meshcheck.core.separate import SEPARATION
 from meshcheck.repair.steps import StepRecord, engine_input, realign
 
 #: times the rounded result is cut again when rounding made a new crossing
-ROUNDS = 3
+ROUNDS = 8
 STEP = "resolve-self-intersections"
 ENGINE = "libigl (CGAL) + meshcheck"
 
@@ -40,6 +47,7 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
     )
     from meshcheck.core.self_intersections import self_intersecting_pairs
     from meshcheck.core.separate import drop_flat_shells, separate_touching
+    from meshcheck.core.snap import snap_new_points, weld_exact
 
     records = progress.records
     if state.n_faces == 0:
@@ -75,6 +83,7 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
     total_pairs = 0
     separated = 0
     flat_shells = 0
+    snapped = 0
     rounds = 0
     vertices, faces = V, F
     # a cone's faces and apex are new: no parent, no source
@@ -82,10 +91,14 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
     vertex_source = np.where(np.arange(len(V)) < n_input_vertices, np.arange(len(V)), -1)
     first: Any = None
     fallback = ""
+    crossed_rounds = 0  # rounds whose input crossed itself: each one snaps farther
+    relabel = False
     while True:
         pairs = self_intersecting_pairs(vertices, faces)
-        if rounds and len(pairs) == 0:
+        if rounds and len(pairs) == 0 and not relabel:
             break
+        # (a round without crossings after a snap classifies the patches again: merging
+        # points can leave a sheet inside the solid, which the nonzero rule then drops)
         try:
             solid = make_solid(vertices, faces, pairs, remesh)
         except NotClosedError as error:  # not reached for a closed input; said if it is
@@ -102,6 +115,7 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
             fallback = str(error)
         if first is None:
             first, total_pairs = solid, len(pairs)
+        rounds += 1
         # map this round's result back to the input of the step
         face_parent = face_parent[solid.parent]
         vertex_source = np.where(
@@ -109,14 +123,31 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
             vertex_source[np.maximum(solid.source_vertex, 0)],
             -1,
         )
+        vertices, faces = solid.vertices, solid.faces
+        # what the output's precision cannot tell apart is merged before it is rounded
+        snap = snap_distance(vertices, float32, crossed_rounds)
+        crossed_rounds += bool(len(pairs))
+        vertices, faces, kept_faces, kept_vertices, merged = snap_new_points(
+            vertices, faces, vertex_source < 0, snap
+        )
+        face_parent, vertex_source = face_parent[kept_faces], vertex_source[kept_vertices]
+        snapped += merged
+        if float32:
+            # points that round to one position are one vertex to every reader of the file
+            vertices = vertices.astype(np.float32).astype(np.float64)
+            vertices, faces, kept_faces, kept_vertices, welded = weld_exact(vertices, faces)
+            face_parent, vertex_source = face_parent[kept_faces], vertex_source[kept_vertices]
+            snapped += welded
+            merged += welded
         # pieces of the solid that touch along an edge or at a vertex: separate shells
-        vertices, faces, copy_of, split = separate_touching(solid.vertices, solid.faces)
+        vertices, faces, copy_of, split = separate_touching(vertices, faces)
         vertex_source = vertex_source[copy_of]
         separated += split
         # shells the rounding left as two sheets a hair apart bound nothing: not kept
-        vertices, faces, kept_faces, kept_vertices, flat = drop_flat_shells(vertices, faces)
-        face_parent = face_parent[kept_faces]
-        vertex_source = vertex_source[kept_vertices]
+        vertices, faces, kept_faces, kept_vertices, flat = drop_flat_shells(
+            vertices, faces, snap_distance(vertices, float32, 0)
+        )
+        face_parent, vertex_source = face_parent[kept_faces], vertex_source[kept_vertices]
         flat_shells += flat
         if len(faces) == 0:  # (separation and the flat-shell filter pass an empty solid on)
             records.append(
@@ -131,9 +162,11 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
                 )
             )
             return state
-        if float32:
+        # merged points that left an edge on more than two faces (a sheet inside the solid,
+        # which separation cannot pair) need the winding numbers again
+        relabel = bool(merged) and _has_non_manifold_edges(faces)
+        if float32 and split:  # the separated copies moved: round them too
             vertices = vertices.astype(np.float32).astype(np.float64)
-        rounds += 1
         if rounds > ROUNDS:
             break
     remaining = len(self_intersecting_pairs(vertices, faces)) if rounds > ROUNDS else 0
@@ -181,6 +214,12 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
             f"; {flat_shells} flat shell{'s' if flat_shells != 1 else ''} (two sheets a hair "
             "apart, enclosing no volume) not kept: they bound nothing"
         )
+    if snapped:
+        message += (
+            f"; {snapped} cut point{'s' if snapped != 1 else ''} closer to a neighbour than "
+            f"{'float32' if float32 else 'float64'} output can tell apart merged into it "
+            "before rounding"
+        )
     if fallback:
         message += (
             f"; where {fallback.replace('the ', '', 1)}, libigl's exact self-union (CGAL) "
@@ -203,6 +242,7 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
         "touching_vertices_separated": separated,
         "flat_shells_dropped": flat_shells,
         "holes_coned": coned[0],
+        "points_snapped": snapped,
     }
     details = {
         "nonzero_volume_before": volume_before,
@@ -212,6 +252,28 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
     }
     records.append(StepRecord(STEP, ENGINE, "applied", message, changes, details))
     return new_state
+
+
+#: the first round snaps points closer than this many units in the last place of the output
+SNAP_ULPS = 16.0
+#: and each further round whose input still crossed this many times farther
+SNAP_GROWTH = 4.0
+#: but never farther than this fraction of the mesh's bounding-box diagonal (for a 100 mm
+#: part, 10 µm: far below what a printer lays down)
+SNAP_LIMIT = 1e-4
+
+
+def snap_distance(vertices: np.ndarray, float32: bool, round_index: int) -> float:
+    """How close two points must be to be merged in a round that follows `round_index` rounds
+    whose input crossed itself: `SNAP_ULPS` units in the last place of the output's precision
+    at the mesh's largest coordinate, times `SNAP_GROWTH` for each such round, at most
+    `SNAP_LIMIT` of the bounding-box diagonal."""
+    if len(vertices) == 0:
+        return 0.0
+    largest = float(np.abs(vertices).max())
+    ulp = float(np.spacing(np.float32(largest))) if float32 else float(np.spacing(largest))
+    diagonal = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    return min(ulp * SNAP_ULPS * SNAP_GROWTH**round_index, SNAP_LIMIT * diagonal)
 
 
 def close_by_cones(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
@@ -265,6 +327,16 @@ def _message(pairs: int, shells_before: int, shells_after: int, before: float, a
         f"{after:.6g} "
         f"(the shells' signed volumes summed to {before:.6g})"
     )
+
+
+def _has_non_manifold_edges(faces: np.ndarray) -> bool:
+    """Whether some edge of `faces` is used by more than two faces."""
+    from meshcheck.core.arrangement import _edge_keys
+
+    if len(faces) == 0:
+        return False
+    keys = np.sort(_edge_keys(faces, int(faces.max()) + 1).reshape(-1))
+    return bool(len(keys) > 2 and (keys[2:] == keys[:-2]).any())
 
 
 def _signed_volume(V: np.ndarray, F: np.ndarray) -> float:

@@ -234,3 +234,31 @@ def test_a_box_missing_a_face_is_closed_into_its_solid(tmp_path: Path) -> None:
     after = check_path(str(out), CheckOptions())
     assert after.stats["volume"] == pytest.approx(1, abs=1e-6)
     assert after.stats["boundary_edges"] == 0
+
+
+REAL = Path(__file__).resolve().parents[2] / "fixtures" / "real"
+
+
+@pytest.mark.parametrize(
+    ("name", "crossing_pairs"), [("angle_block.STL", 472), ("idler_riser.STL", 152)]
+)
+def test_real_cad_models_are_made_solid_through_float32_rounding(
+    tmp_path: Path, name: str, crossing_pairs: int
+) -> None:
+    """Two real CAD exports (trimesh's test models, in their own face order): open, crossing
+    themselves along edges. Their exact arrangement has slivers far below float32's spacing;
+    rounded as they are, they fold and cross again, so the cut points are snapped first."""
+    out = tmp_path / "out.stl"
+    code, report = run_fix(str(REAL / name), "-o", str(out), "--make-solid")
+    resolve = step(report, "resolve-self-intersections")
+    assert code == 0 and report["written"], resolve["message"]
+    assert resolve["changes"]["crossing_pairs_resolved"] == crossing_pairs
+    assert resolve["changes"]["crossing_pairs_left"] == 0
+    assert resolve["changes"]["points_snapped"] > 0
+    assert "MC504" in report["proof"]["fixed"]
+    after = check_path(str(out), CheckOptions())
+    assert [f for f in after.findings if f.severity == "error"] == []
+    assert after.stats["closed"] and after.stats["self_intersections"] == 0
+    # snapping moves only cut points, by at most SNAP_LIMIT of the diagonal: the solid is kept
+    before = resolve["details"]["nonzero_volume_before"]
+    assert after.stats["volume"] == pytest.approx(before, rel=1e-3)
