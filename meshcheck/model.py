@@ -34,6 +34,10 @@ class Diagnostic:
     count: int
     message: str
     sample: tuple[int, ...] = ()
+    #: this finding's own severity where the check grades its findings (MC601: a wall the
+    #: printer cannot lay down at all is an error, a thin one a warning); None: the check's.
+    #: A user's `--severity` for the code still wins.
+    severity: str | None = None
 
 
 @dataclass(frozen=True)

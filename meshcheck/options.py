@@ -41,8 +41,10 @@ def parse_size(value: str | int) -> int | None:
 class Tunable:
     """One value a check reads, settable as `--NAME` and as config key `NAME`.
 
-    `kind` is "number" (a finite real), "whole" (an integer) or "size" (bytes: an integer or
-    a string like 4GiB); `minimum` is the least value allowed (excluded when `above`).
+    `kind` is "number" (a finite real), "whole" (an integer), "size" (bytes: an integer or
+    a string like 4GiB), "box" (three lengths, "250x210x220") or "printer" (a profile name of
+    `meshcheck.printers.PROFILES`); `minimum` is the least value allowed (excluded when
+    `above`), `maximum` the largest (included).
     `check` is the one validation: the CLI and the config both call it on the parsed value.
     """
 
@@ -52,6 +54,8 @@ class Tunable:
     minimum: float
     above: bool
     help: str
+    #: the largest value allowed (included), if any
+    maximum: float | None = None
 
     @property
     def default(self) -> Any:
@@ -63,8 +67,16 @@ class Tunable:
         """The allowed values in words, for error messages ("a finite number > 0")."""
         what = {"number": "a finite number", "whole": "a whole number", "size": "a size"}
         bound = f"{'>' if self.above else '≥'} {self.minimum:g}"
+        if self.maximum is not None:
+            bound += f" and ≤ {self.maximum:g}"
         if self.kind == "size":
             return "a size like 4GiB, 500M or 1024 (bytes)"
+        if self.kind == "box":
+            return "three lengths in millimetres like 250x210x220"
+        if self.kind == "printer":
+            from meshcheck.printers import PROFILES
+
+            return "a printer profile: " + ", ".join(PROFILES)
         return f"{what[self.kind]} {bound}"
 
     def check(self, value: Any) -> Any:
@@ -72,6 +84,19 @@ class Tunable:
         None stays None for an option whose default is None (an expectation not set)."""
         if value is None and self.default is None:
             return None
+        if self.kind == "box":
+            from meshcheck.printers import parse_box
+
+            box = parse_box(value)
+            if box is None:
+                raise ValueError(f"{self.name} must be {self.rule}, not {value!r}")
+            return box
+        if self.kind == "printer":
+            from meshcheck.printers import PROFILES
+
+            if value not in PROFILES:
+                raise ValueError(f"{self.name} must be {self.rule}, not {value!r}")
+            return value
         if self.kind == "size":
             size = parse_size(value)
             if size is None or not (size > self.minimum if self.above else size >= self.minimum):
@@ -83,6 +108,8 @@ class Tunable:
             ok = math.isfinite(value)
         if ok:
             ok = value > self.minimum if self.above else value >= self.minimum
+        if ok and self.maximum is not None:
+            ok = value <= self.maximum
         if not ok:
             raise ValueError(f"{self.name} must be {self.rule}, not {value!r}")
         return float(value) if self.kind == "number" else value
@@ -118,6 +145,26 @@ TUNABLES: tuple[Tunable, ...] = (
         "max-faces", "max_faces", "whole", 1, False,
         "Files declaring more faces are refused (MC008).",
     ),
+    Tunable(
+        "printer", "printer", "printer", 0, False,
+        "Check print readiness for this printer profile (MC601-MC605; `meshcheck printers`).",
+    ),
+    Tunable(
+        "min-wall", "min_wall", "number", 0, True,
+        "Walls thinner than this many mm are reported (MC601; turns print readiness on).",
+    ),
+    Tunable(
+        "unprintable-wall", "unprintable_wall", "number", 0, True,
+        "Walls thinner than this many mm cannot print at all (MC601 at error).",
+    ),
+    Tunable(
+        "max-overhang", "max_overhang", "number", 0, False,
+        "Overhangs past this many degrees from vertical need supports (MC602).", 90,
+    ),
+    Tunable(
+        "build-volume", "build_volume", "box", 0, False,
+        "The printer's build volume XxYxZ in mm (MC603).",
+    ),
 )  # fmt: skip
 
 TUNABLE_BY_NAME: dict[str, Tunable] = {t.name: t for t in TUNABLES}
@@ -146,6 +193,13 @@ class CheckOptions:
     max_faces: int = 200_000_000
     timings: bool = False
     self_intersections: bool = True  # test faces for crossings (False: the stat is null)
+    #: print readiness (issue 27; `meshcheck.printers`): off while all of these are None
+    printer: str | None = None
+    min_wall: float | None = None  # millimetres
+    unprintable_wall: float | None = None  # millimetres
+    max_overhang: float | None = None  # degrees from the vertical
+    build_volume: tuple[float, float, float] | None = None  # millimetres, x × y × z
+    trapped_cavities: bool | None = None  # config `[printer]` only
     #: (code, severity) pairs that replace a check's severity (`--severity MC506=warning`,
     #: config `[severity]`), sorted by code; a check's own severity rule applies otherwise
     severity: tuple[tuple[str, str], ...] = ()
@@ -163,6 +217,8 @@ class CheckOptions:
             kwargs["severity"] = tuple(sorted(kwargs["severity"].items()))
         elif "severity" in kwargs:
             kwargs["severity"] = tuple(sorted(tuple(p) for p in kwargs["severity"]))
+        if kwargs.get("build_volume") is not None:
+            kwargs["build_volume"] = TUNABLE_BY_NAME["build-volume"].check(kwargs["build_volume"])
         for name in ("select", "ignore"):
             if isinstance(kwargs.get(name), str):
                 kwargs[name] = (kwargs[name],)
@@ -218,4 +274,32 @@ class CheckOptions:
             "needle_ratio": self.needle_ratio,
             "self_intersections": self.self_intersections,
             "severity": dict(self.severity),
+            "printer": _profile_dict(self.print_profile),
         }
+
+    @property
+    def print_profile(self) -> Any:
+        """The `meshcheck.printers.PrinterProfile` parts are held to, None when off."""
+        from meshcheck.printers import profile_for
+
+        return profile_for(
+            self.printer,
+            self.min_wall,
+            self.unprintable_wall,
+            self.max_overhang,
+            self.build_volume,
+            self.trapped_cavities,
+        )
+
+
+def _profile_dict(profile: Any) -> dict[str, Any] | None:
+    """A profile as the report's `options.printer` records it."""
+    if profile is None:
+        return None
+    from dataclasses import asdict as fields_of
+
+    data = fields_of(profile)
+    data.pop("summary")
+    if data["build_volume"] is not None:
+        data["build_volume"] = list(data["build_volume"])
+    return data

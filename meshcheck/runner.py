@@ -352,6 +352,9 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
         used_any,
         crossings=_crossing_counts(crossing),
     )
+    printing = _print_readiness(mesh, points, tri, geom.finite, file_stats, options)
+    if printing is not None:
+        clock.lap("print_readiness")
     ctx = Context(
         path=path,
         mesh=mesh,
@@ -367,6 +370,7 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
         file_vertex=file_vertex,
         points=points,
         crossings=crossing,
+        cache={"print": printing},
     )
     return ctx
 
@@ -440,6 +444,38 @@ def _crossing_counts(found: Any) -> tuple[int, int, int] | None:
     return None if found is None else (found.n_pairs, found.n_faces, found.n_dependent)
 
 
+def _print_readiness(
+    mesh: Any, points: Any, triangles: Any, finite: bool, file_stats: dict, options: CheckOptions
+) -> Any:
+    """Print readiness of the measured triangles (`core.printability.print_readiness`) when a
+    printer profile or a print option is given, its stats filled into `file_stats`; None when
+    it is off. Lengths are in millimetres: a 3MF or glTF file's declared unit is converted,
+    other formats are taken to be in millimetres already (MC503 warns of a likely other unit)."""
+    profile = options.print_profile
+    if profile is None or not finite:
+        return None
+    from meshcheck.core.printability import print_readiness
+    from meshcheck.io.scene import MM_PER_UNIT
+
+    unit = mesh.source.unit
+    scale = MM_PER_UNIT.get(unit, 1.0) if unit is not None else 1.0
+    solid = bool(
+        file_stats["closed"]
+        and file_stats["winding_consistent"]
+        and file_stats["non_manifold_edges"] == 0
+        and file_stats["self_intersections"] == 0  # (None: not tested, so not known)
+    )
+    result = print_readiness(points * scale, triangles, profile, solid)
+    thinnest = result.min_wall_thickness
+    file_stats.update(
+        min_wall_thickness=None if thinnest is None else round(thinnest, 6),
+        thin_wall_area=None if result.thin_wall_area is None else round(result.thin_wall_area, 6),
+        overhang_area=None if result.overhang_area is None else round(result.overhang_area, 6),
+        build_volume_fit=None if result.fit is None else bool(result.fit.fits_as_is),
+    )
+    return result
+
+
 def _polygon_context(
     path: str, options: CheckOptions, mesh: Any, welded: Any, faces: Any, clock: Any
 ) -> Any:
@@ -495,6 +531,9 @@ def _polygon_context(
         sides=sides,
         crossings=_crossing_counts(crossing),
     )
+    printing = _print_readiness(mesh, points_real, geo_tri, geom.finite, file_stats, options)
+    if printing is not None:
+        clock.lap("print_readiness")
     tri_of_geo = shape.first_tri[polygon_of_geo]
     geo_component = np.where(tri_of_geo >= 0, topo.face_component[np.maximum(tri_of_geo, 0)], -1)
     ctx = Context(
@@ -517,7 +556,7 @@ def _polygon_context(
         polygon_shape=shape,
         polygon_of_geometry=polygon_of_geo,
         crossings=crossing,
-        cache={"sides": sides},
+        cache={"sides": sides, "print": printing},
     )
     return ctx
 
@@ -576,8 +615,12 @@ def _run_checks(ctx: Any, options: CheckOptions) -> Iterator[Finding]:
         if check.run is None or not options.is_selected(check.code):
             continue
         severity = severity_for(check, options)
+        overridden = check.code in dict(options.severity)
         for diag in check.run(ctx):
-            yield Finding(check.code, check.name, severity, diag.message, diag.count, diag.sample)
+            graded = severity
+            if diag.severity is not None and not overridden:
+                graded = Severity.parse(diag.severity)
+            yield Finding(check.code, check.name, graded, diag.message, diag.count, diag.sample)
 
 
 def _finding_order(finding: Finding) -> tuple[int, str]:

@@ -1739,6 +1739,68 @@ EXTERNAL: dict[str, Expected] = {
 }
 
 
+def box_points(size: Point) -> list[Point]:
+    """The unit cube's corners scaled to an axis-aligned box of `size` at the origin."""
+    return [(size[0] * x, size[1] * y, size[2] * z) for x, y, z in CUBE_V]
+
+
+# The T of the overhang test, a profile in the (x, z) plane extruded 10 mm along y: a stem
+# 10 wide and 20 tall under a bar 30 wide and 10 tall, counter-clockwise in (x, z).
+T_PROFILE: list[tuple[float, float]] = [
+    (10, 0), (20, 0), (20, 20), (30, 20), (30, 30), (0, 30), (0, 20), (10, 20),
+]  # fmt: skip
+# the profile cut into triangles along its own vertices (stem, then a fan over the bar)
+T_CAP: list[Triangle] = [(0, 1, 2), (0, 2, 7), (6, 7, 5), (7, 2, 5), (2, 4, 5), (2, 3, 4)]
+
+
+def t_solid() -> tuple[list[Point], list[Triangle]]:
+    """The T as a closed, outward mesh: V = 16, F = 2·6 caps + 8·2 sides = 28."""
+    n = len(T_PROFILE)
+    verts = [(x, 0.0, z) for x, z in T_PROFILE] + [(x, 10.0, z) for x, z in T_PROFILE]
+    # counter-clockwise in (x, z) faces −y: the y = 0 cap as is, the y = 10 cap reversed
+    tris = list(T_CAP) + [(c + n, b + n, a + n) for a, b, c in T_CAP]
+    for k in range(n):
+        j = (k + 1) % n
+        tris += [(k, k + n, j + n), (k, j + n, j)]
+    return verts, tris
+
+
+def print_fixtures() -> Fixtures:
+    """Parts for print readiness (MC601-MC605, `--printer fdm-0.4`); lengths in millimetres."""
+    out: Fixtures = {}
+    out["thin_plate.stl"] = (
+        stl_binary("a 20 x 20 x 0.5 mm plate", box_points((20, 20, 0.5)), CUBE_T),
+        clean_closed(
+            "A 20 x 20 x 0.5 mm plate: every wall 0.5 mm, below fdm-0.4's 0.8 mm",
+            v=CUBE_V_COUNT,
+            f=CUBE_F_COUNT,
+            file_vertices=3 * CUBE_F_COUNT,
+        ),
+    )
+    verts, tris = t_solid()
+    out["t_overhang.stl"] = (
+        stl_binary("a T whose arms overhang 200 mm2", verts, tris),
+        clean_closed(
+            "A T (stem 10 x 10 x 20 mm under a 30 x 10 x 10 mm bar): the arms' undersides, "
+            "2 x 100 mm2, face straight down",
+            v=16,
+            f=28,
+            file_vertices=3 * 28,
+        ),
+    )
+    out["long_bar.stl"] = (
+        stl_binary("a 300 x 10 x 10 mm bar", box_points((300, 10, 10)), CUBE_T),
+        clean_closed(
+            "A 300 x 10 x 10 mm bar: longer than a 250 x 210 x 220 mm volume as it lies, "
+            "fits diagonally",
+            v=CUBE_V_COUNT,
+            f=CUBE_F_COUNT,
+            file_vertices=3 * CUBE_F_COUNT,
+        ),
+    )
+    return out
+
+
 def build_all() -> Fixtures:
     """Every fixture, keyed by file name."""
     out: Fixtures = {}
@@ -1751,6 +1813,7 @@ def build_all() -> Fixtures:
         catalogue_fixtures,
         crossing_fixtures,
         container_fixtures,
+        print_fixtures,
     ):
         part = builder()
         clash = set(part) & set(out)

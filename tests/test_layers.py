@@ -17,7 +17,7 @@ from tests.conftest import ROOT
 LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"model", "_version"}),
     frozenset({"core"}),
-    frozenset({"io", "options"}),
+    frozenset({"io", "options", "printers"}),
     frozenset({"checks"}),
     frozenset({"runner"}),
     frozenset({"report"}),

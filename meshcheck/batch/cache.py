@@ -778,6 +778,10 @@ STATS: dict[str, Callable[[Any, str], None]] = {
     "degree_max": _optional(_integer),
     "degree_mean": _optional(_number),
     "degree_histogram": _histogram,
+    "min_wall_thickness": _optional(_number),
+    "thin_wall_area": _optional(_number),
+    "overhang_area": _optional(_number),
+    "build_volume_fit": _optional(_boolean),
 }
 
 

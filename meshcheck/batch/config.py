@@ -21,7 +21,7 @@ from meshcheck.options import TUNABLE_BY_NAME, CheckOptions, parse_size
 _TOP_KEYS = {
     "select", "ignore", "per-file-ignores", "fail-on", "weld-tolerance", "exclude", "include",
     "jobs", "expect", "allow-open", "timeout", "self-intersections", "severity", "max-memory",
-    *TUNABLE_BY_NAME,
+    "trapped-cavities", *TUNABLE_BY_NAME,
 }  # fmt: skip
 _EXPECT_KEYS = {"closed", "genus", "components", "allow-open"}
 
@@ -220,6 +220,7 @@ def load_config(path: str | None) -> Config:
         raise ConfigError(
             f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(_TOP_KEYS))})"
         )
+    data = _printer_table(data, where)
     values = {
         k: _check_value(k, v, where)
         for k, v in data.items()
@@ -253,6 +254,36 @@ def load_config(path: str | None) -> Config:
         expectations.append((str(glob), dict(table)))
     _expectations_are_checked(values, expectations, where)
     return Config(path, values, per_file, tuple(expectations))
+
+
+#: the keys of a `[printer]` table: a user profile, `base` (a built-in profile) with values
+#: replaced (each spelled as its `meshcheck check` flag)
+_PRINTER_KEYS = {
+    "base", "min-wall", "unprintable-wall", "max-overhang", "build-volume", "trapped-cavities",
+}  # fmt: skip
+
+
+def _printer_table(data: dict[str, Any], where: str) -> dict[str, Any]:
+    """`data` with a `[printer]` table (a user profile) spread into the top-level keys it
+    sets (`base` into `printer`), so that one validation and one precedence (the command
+    line's flags win) serve both spellings; a key set both ways is refused."""
+    table = data.get("printer")
+    if not isinstance(table, dict):
+        return data
+    bad = sorted(set(table) - _PRINTER_KEYS)
+    if bad:
+        raise ConfigError(
+            f"{where}: printer: unknown key {bad[0]!r} (known: {', '.join(sorted(_PRINTER_KEYS))})"
+        )
+    spread = {k: v for k, v in data.items() if k != "printer"}
+    for key, value in table.items():
+        name = "printer" if key == "base" else key
+        if name in spread:
+            raise ConfigError(f"{where}: {name} is set both in [printer] and at the top level")
+        spread[name] = value
+    if "trapped-cavities" in spread and not isinstance(spread["trapped-cavities"], bool):
+        raise ConfigError(f"{where}: printer: trapped-cavities must be true or false")
+    return spread
 
 
 #: the check each `expect` key is judged by: an expectation whose check is not selected
@@ -350,7 +381,7 @@ def _check_value(key: str, value: Any, where: str) -> Any:
         return value
     if key == "severity":
         return _severities(value, where)
-    if key in ("allow-open", "self-intersections"):
+    if key in ("allow-open", "self-intersections", "trapped-cavities"):
         if not isinstance(value, bool):
             raise ConfigError(f"{where}: {key} must be true or false")
         return value

@@ -62,6 +62,10 @@ _MODULE_NAMES = (
     "mc504_self_intersection",
     "mc505_triangulation_dependent_crossing",
     "mc506_objects_in_contact",
+    "mc601_thin_wall",
+    "mc602_overhang",
+    "mc603_build_volume",
+    "mc605_trapped_cavity",
 )
 
 ALL: tuple[Check, ...] = tuple(

@@ -11,7 +11,7 @@ import sys
 import click
 
 from meshcheck._version import __version__
-from meshcheck.cli.catalogue import explain, rules
+from meshcheck.cli.catalogue import explain, printers, rules
 from meshcheck.cli.check import check
 from meshcheck.cli.fix import fix
 from meshcheck.cli.render import render
@@ -27,7 +27,7 @@ def main() -> None:
     genus, self-intersections — with stable check codes, JSON reports and exact exit codes."""
 
 
-_COMMANDS: tuple[click.Command, ...] = (check, fix, render, rules, explain)
+_COMMANDS: tuple[click.Command, ...] = (check, fix, render, rules, explain, printers)
 for _command in _COMMANDS:
     main.add_command(_command)
 

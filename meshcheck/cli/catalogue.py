@@ -53,3 +53,36 @@ def explain(code: str) -> None:
     click.echo(found.doc)
     if found.fixable:
         click.echo(f"\nmeshcheck fix step: {found.fixable}")
+
+
+@click.command()
+@click.option(
+    "--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True
+)
+def printers(fmt: str) -> None:
+    """List the printer profiles `--printer` names, with the values print readiness
+    (MC601-MC605) holds a part to; `--min-wall`, `--max-overhang`, `--build-volume` and a
+    config `[printer]` table replace single values."""
+    from dataclasses import asdict
+
+    from meshcheck.printers import PROFILES
+
+    if fmt == "json":
+        import json
+
+        click.echo(json.dumps([asdict(p) for p in PROFILES.values()], indent=2, ensure_ascii=False))
+        return
+
+    def mm(value: float | None) -> str:
+        return "—" if value is None else f"{value:g} mm"
+
+    for p in PROFILES.values():
+        volume = "—" if p.build_volume is None else " × ".join(f"{v:g}" for v in p.build_volume)
+        overhang = "not judged" if p.max_overhang is None else f"{p.max_overhang:g}° from vertical"
+        click.echo(f"{p.name}  {p.summary} [{p.process}]")
+        click.echo(f"  min wall {mm(p.min_wall)} (MC601; below {mm(p.unprintable_wall)}: error)")
+        click.echo(f"  max overhang {overhang} (MC602)")
+        click.echo(f"  build volume {volume} mm (MC603)")
+        click.echo(
+            f"  trapped cavities {'reported' if p.trapped_cavities else 'not judged'} (MC605)"
+        )

@@ -56,6 +56,11 @@ class CheckArgs:
     high_degree: int | None
     crack_tolerance: float | None
     needle_ratio: float | None
+    printer: str | None
+    min_wall: float | None
+    unprintable_wall: float | None
+    max_overhang: float | None
+    build_volume: tuple[float, float, float] | None
     jobs: int | None
     timeout: float | None
     max_memory: str | None
@@ -285,6 +290,7 @@ def _options_from(
         allow_open=values.get("allow-open", False) if args.allow_open is None else args.allow_open,
         timings=args.timings,
         self_intersections=crossings,
+        trapped_cavities=values.get("trapped-cavities"),
     )
 
 

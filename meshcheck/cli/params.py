@@ -36,11 +36,17 @@ class TunableValue(click.ParamType):
 
     def __init__(self, tunable: Tunable) -> None:
         self.tunable = tunable
-        self.name = {"number": "float", "whole": "integer", "size": "size"}[tunable.kind]
+        self.name = {
+            "number": "float",
+            "whole": "integer",
+            "size": "size",
+            "box": "box",
+            "printer": "profile",
+        }[tunable.kind]
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         parsed = value
-        if isinstance(value, str) and self.tunable.kind != "size":
+        if isinstance(value, str) and self.tunable.kind in ("number", "whole"):
             try:
                 parsed = float(value) if self.tunable.kind == "number" else int(value)
             except ValueError:
@@ -63,6 +69,10 @@ def _shown_default(tunable: Tunable) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
+#: how --help shows each kind of tunable's value
+_METAVARS = {"whole": "N", "number": "X", "size": "SIZE", "box": "XxYxZ", "printer": "PROFILE"}
+
+
 def tunables() -> Callable[[F], F]:
     """One flag per entry of `meshcheck.options.TUNABLES` (`--needle-ratio`, …); None when not
     given, so a config value can stand in (the command line still wins)."""
@@ -74,7 +84,13 @@ def tunables() -> Callable[[F], F]:
             tunable.field,
             type=TunableValue(tunable),
             default=None,
-            metavar={"whole": "N", "number": "X", "size": "SIZE"}[tunable.kind],
+            metavar={
+                "whole": "N",
+                "number": "X",
+                "size": "SIZE",
+                "box": "XxYxZ",
+                "printer": "PROFILE",
+            }[tunable.kind],
             help=tunable.help + (f"  [default: {shown}]" if shown else ""),
         )
 

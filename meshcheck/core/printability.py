@@ -843,3 +843,75 @@ def _wall(V: FloatArray, F: IntArray, limit: float | None) -> tuple[FloatArray, 
         r_s = np.where(r_s > stop, r_s, 0.0)
         np.maximum.at(thickness_r, face, r_s[group])
     return np.where(good, 2.0 * thickness_r, np.nan), q_c
+
+
+# --------------------------------------------------------------------------------------------
+# one file's print readiness, as the checks and the stats read it
+
+
+#: walls are measured exactly up to this many times the minimum wall; thicker ones read it
+THICKNESS_REACH = 4.0
+
+
+class PrintReadiness(NamedTuple):
+    """What `print_readiness` found, lengths in millimetres; a part that is not a clean solid
+    (open, crossing itself, wound inconsistently) has no thickness, overhangs or cavities."""
+
+    solid: bool
+    #: per face, the wall thickness (`wall_thickness`, exact below THICKNESS_REACH · min wall)
+    thickness: FloatArray | None
+    #: faces thinner than the min wall, and those thinner than the unprintable wall
+    thin_faces: IntArray
+    unprintable_faces: IntArray
+    thin_wall_area: float | None
+    overhang_faces: IntArray
+    overhang_area: float | None
+    fit: BuildVolumeFit | None
+    cavities: list[Cavity]
+
+    @property
+    def min_wall_thickness(self) -> float | None:
+        """The thinnest wall over the faces (NaN faces, zero-area, left out)."""
+        if self.thickness is None or not np.isfinite(self.thickness).any():
+            return None
+        return float(np.nanmin(self.thickness))
+
+
+def print_readiness(V: FloatArray, F: IntArray, profile: object, solid: bool) -> PrintReadiness:
+    """Hold the part (V in millimetres, F its triangles) to a `meshcheck.printers` profile.
+
+    The build volume is judged on any part (only its points matter); thickness, overhangs
+    and cavities need a clean solid (`solid`: closed, consistently wound, not crossing
+    itself), since a ball escapes through a hole and a normal of a mis-wound face points
+    into the part."""
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    none = np.zeros(0, dtype=np.int64)
+    min_wall = getattr(profile, "min_wall", None)
+    unprintable = getattr(profile, "unprintable_wall", None)
+    max_overhang = getattr(profile, "max_overhang", None)
+    volume = getattr(profile, "build_volume", None)
+    fit = build_volume_fit(V[np.unique(F)], volume) if volume is not None and len(F) else None
+    if not solid or len(F) == 0:
+        return PrintReadiness(False, None, none, none, None, none, None, fit, [])
+    _, area = face_normals(V, F)
+    thickness = None
+    thin = unprintable_faces = none
+    thin_area = None
+    if min_wall is not None:
+        thickness = wall_thickness(V, F, limit=float(min_wall) * THICKNESS_REACH)
+        with np.errstate(invalid="ignore"):
+            thin = np.flatnonzero(thickness < min_wall)
+            if unprintable is not None:
+                unprintable_faces = np.flatnonzero(thickness < unprintable)
+        thin_area = float(area[thin].sum())
+    overhang = none
+    overhang_total = None
+    if max_overhang is not None:
+        overhang = np.flatnonzero(overhang_mask(V, F, max_overhang))
+        overhang_total = float(area[overhang].sum())
+    cavities = trapped_cavities(V, F) if getattr(profile, "trapped_cavities", False) else []
+    return PrintReadiness(
+        True, thickness, thin, unprintable_faces, thin_area, overhang, overhang_total, fit,
+        cavities,
+    )  # fmt: skip

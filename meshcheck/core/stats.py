@@ -48,7 +48,15 @@ STAT_NAMES = (
     "degree_max",
     "degree_mean",
     "degree_histogram",
+    # print readiness (`--printer`, issue 27), in millimetres; null when it did not run
+    "min_wall_thickness",
+    "thin_wall_area",
+    "overhang_area",
+    "build_volume_fit",
 )
+
+#: the print-readiness stats, which `compute` leaves null (the runner fills them in)
+PRINT_STATS = STAT_NAMES[-4:]
 
 
 def compute(
@@ -124,6 +132,7 @@ def compute(
             _finite(round(float(degree.mean()), 6)) if degree is not None and degree.size else None
         ),
         "degree_histogram": _histogram(degree) if degree is not None else {},
+        **dict.fromkeys(PRINT_STATS),
     }
 
 

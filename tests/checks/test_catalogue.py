@@ -38,10 +38,19 @@ EXAMPLES = [
 ]
 
 
+def example_options(check) -> dict:
+    """The options an Example names (print readiness is off unless `--printer P` is given)."""
+    found = re.search(r"`--printer ([\w.-]+)`", check.sections()["Example"])
+    return {"printer": found.group(1)} if found else {}
+
+
 @pytest.mark.parametrize("check,name", EXAMPLES, ids=[f"{c.code}-{n}" for c, n in EXAMPLES])
 def test_example_fixture_triggers_its_check(check, name) -> None:
-    report = meshcheck.check_file(str(FIXTURES / name))
+    report = meshcheck.check_file(str(FIXTURES / name), **example_options(check))
     assert check.code in {f.code for f in report.findings}
+    if example_options(check):  # and only with the printer it names
+        plain = meshcheck.check_file(str(FIXTURES / name))
+        assert check.code not in {f.code for f in plain.findings}
 
 
 def test_most_analysis_checks_have_a_shipped_example() -> None:

@@ -28,6 +28,11 @@ _VALID = {
     "needle-ratio": ("1e-4", 1e-4),
     "max-file-size": ('"2GiB"', 2 << 30),
     "max-faces": ("1000", 1000),
+    "printer": ('"fdm-0.4"', "fdm-0.4"),
+    "min-wall": ("0.8", 0.8),
+    "unprintable-wall": ("0.4", 0.4),
+    "max-overhang": ("45", 45.0),
+    "build-volume": ('"250x210x220"', (250.0, 210.0, 220.0)),
 }
 
 NAMED = sorted({(check.code, name) for check in ALL for name in check.options})
