@@ -1,8 +1,8 @@
 """The optional C kernels (meshcheck/core/_ckernels.c); everything else is in pyproject.toml.
 
 The extension needs only a C compiler and the Python headers (no numpy at build time). It is
-optional: without a compiler the install still succeeds and meshcheck runs its numba kernels
-(if installed) or the numpy path, with the same answers. A binary wheel must hold it:
+optional: without a compiler the install still succeeds and meshcheck runs the numpy path,
+with the same answers. A binary wheel must hold it:
 MESHCHECK_REQUIRE_C=1 (set by cibuildwheel, see pyproject.toml) makes a failed compile an
 error instead.
 """

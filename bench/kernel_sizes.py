@@ -1,6 +1,6 @@
 """Where the compiled kernels beat the numpy path: each job timed on tori of growing size.
 
-    python -m bench.kernel_sizes [--paths numpy,c,numba] [--sizes 100,300,1k,...]
+    python -m bench.kernel_sizes [--paths numpy,c] [--sizes 100,300,1k,...]
 
 prints, per job and triangle count, the best-of-N time of each path in microseconds; the size
 from which a compiled path wins every job is what `meshcheck.core.kernels.MIN_ELEMENTS_C`
@@ -51,7 +51,7 @@ def jobs(triangles: int) -> dict[str, Callable[[], object]]:
 
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(prog="python -m bench.kernel_sizes", description=__doc__)
-    p.add_argument("--paths", default="numpy,c,numba")
+    p.add_argument("--paths", default="numpy,c")
     p.add_argument("--sizes", default="100,300,1k,3k,10k,30k,100k,1M")
     p.add_argument("-n", "--repeat", type=int, default=5)
     args = p.parse_args(argv)

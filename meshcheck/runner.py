@@ -127,11 +127,9 @@ def _analyse(
     views: str | None = None,
     thumbs: str | None = None,
 ) -> FileReport:
-    from meshcheck.core import kernels
     from meshcheck.io import load, load_bytes
 
     clock = _Clock(options.timings)
-    kernels.preload(len(data) if data is not None else _file_size(path))
     if data is None:
         mesh = load(path, options.max_file_size, options.max_faces)
     else:

@@ -36,10 +36,6 @@ EXTRAS: dict[str, tuple[tuple[str, ...], str]] = {
         ("DracoPy",),
         "needs the draco extra (DracoPy): pip install 'meshcheck-cli[draco]'",
     ),
-    "requires_numba": (
-        ("numba",),
-        "needs the fast extra (numba): pip install 'meshcheck-cli[fast]'",
-    ),
     "requires_dask": (
         ("distributed",),
         "needs the dask extra (distributed): pip install 'meshcheck-cli[dask]'",

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from tests.conftest import EXTRAS, ROOT
 
-HIDDEN = ("pymeshlab", "manifold3d", "DracoPy", "numba")
+HIDDEN = ("pymeshlab", "manifold3d", "DracoPy")
 SHIM = (
     "import os, sys\n"
     "for name in os.environ.get('MESHCHECK_TEST_HIDE', '').split(','):\n"
@@ -27,7 +27,6 @@ SHIM = (
 )
 REPAIR = EXTRAS["requires_repair"][1]
 DRACO = EXTRAS["requires_draco"][1]
-NUMBA = EXTRAS["requires_numba"][1]
 
 #: node id -> (outcome, skip reason or None): one test of each way a mark is given.
 EXPECTED = {
@@ -47,10 +46,6 @@ EXPECTED = {
     "tests/checks/test_golden.py::test_report_matches_golden[draco_assembly.glb.json]": (
         "skipped",
         DRACO,
-    ),
-    "tests/core/test_kernels.py::test_preload_loads_in_a_thread_and_settings_are_honoured": (
-        "skipped",
-        NUMBA,
     ),
     # and what needs no extra still runs, in the same child
     "tests/repair/test_repair.py::test_fix_without_the_repair_extra_says_how_to_install_it": (

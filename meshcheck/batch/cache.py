@@ -107,7 +107,7 @@ def options_digest(options: Any) -> str:
     return hashlib.sha256(f"{__version__}\n{_code_fingerprint()}\n{text}".encode()).hexdigest()[:32]
 
 
-_SKIPPED_DIRS = frozenset({"__pycache__"})  # bytecode and numba's caches: written by runs
+_SKIPPED_DIRS = frozenset({"__pycache__"})  # bytecode caches: written by runs
 _SKIPPED_SUFFIXES = (".pyc", ".pyo")
 
 

@@ -45,7 +45,7 @@ def prepare_worker(memory_limit: int) -> None:
     Dask helpers alike): Ctrl-C is the supervisor's, one BLAS thread, the memory limit."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the supervisor handles Ctrl-C
     # a worker analyses one file at a time on one core: BLAS thread pools of libraries loaded
-    # later (scipy, via numba) would only cost memory, and under --max-memory fail noisily
+    # later (scipy's) would only cost memory, and under --max-memory fail noisily
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     if memory_limit:
@@ -105,11 +105,8 @@ def _context():
 
 
 #: batches from this many files load the compiled self-intersection kernels once, before the
-#: workers fork (~0.6 s), instead of running each small file on the numpy path (~10× slower)
+#: workers fork, so that every worker inherits them loaded and warm
 PRELOAD_FILES = 32
-#: when numba's cache is cold (a fresh install) loading them compiles for ~15 s: only a batch
-#: this big repays that on small files (~8 ms saved per file)
-PRELOAD_FILES_COLD = 2000
 
 
 def run_batch(
@@ -129,8 +126,7 @@ def run_batch(
     if len(paths) >= PRELOAD_FILES and ctx.get_start_method() == "fork":
         from meshcheck.core import self_intersections
 
-        warm = self_intersections.kernels_cached()
-        if warm or len(paths) >= PRELOAD_FILES_COLD:
+        if self_intersections.kernels_cached():
             self_intersections.preload()  # forked workers inherit the loaded kernels
     results: list[Any] = [None] * len(paths)
     pending = _schedule(paths, jobs, streaming=on_result is not None)

@@ -5,19 +5,18 @@ whole-array code pays for sorts and for many passes of random gathers. The kerne
 that dominate — grouping equal rows (the weld), the half-edge table, connected components,
 corner fans, face measures and the locality renumbering — in one or two passes each.
 
-Two builds of them, one answer:
+One compiled build, checked against the reference:
 
-- C (`_ckernels.c`, compiled by setuptools at install time, optional): imports in about a
-  millisecond and never compiles at run time, so it serves every array of `MIN_ELEMENTS_C`
-  rows or more;
-- numba (`_numba_kernels.py`, the `fast` extra), for installs without a C compiler: importing
-  numba and loading its cached machine code costs ~0.5 s (and ~10 s of JIT compile after an
-  install), so it is loaded only for arrays of `MIN_ELEMENTS` rows or more, and `preload`
-  starts that in a thread while a big file is being read.
+- C (`_ckernels.c`, compiled by setuptools at install time; binary wheels carry it): imports
+  in about a millisecond and never compiles at run time, so it serves every array of
+  `MIN_ELEMENTS_C` rows or more;
+- numpy, the reference the tests compare the kernels to, array for array (angle sums to
+  1 ulp: numpy's SIMD atan2 and libm's), and the fallback where no compiler was available
+  at install time.
 
-The numpy path is the reference: MESHCHECK_KERNELS=numpy, =c or =numba forces a path (the
-default, auto, prefers C, then numba, then numpy), and tests/core/test_kernels.py compares each
-compiled path to it, array for array (angle sums to 1 ulp: numpy's SIMD atan2 and libm's).
+MESHCHECK_KERNELS=numpy or =c forces a path (the default, auto, takes C when it was built).
+A C build that imports but fails its warm-up is an error, never a silent fallback: a
+broken build would otherwise turn the fast path off without a word.
 """
 
 from __future__ import annotations
@@ -33,21 +32,17 @@ import numpy as np
 #: at 100 triangles they are already 3-15× faster than the numpy path on every job but the
 #: locality order, where both are ~0.1 ms; below that either takes microseconds)
 MIN_ELEMENTS_C = 100
-#: array length from which a process loads the numba kernels (importing numba and its first
-#: dispatch cost ~0.5 s, about what the numpy path spends on this many elements)
-MIN_ELEMENTS = 600_000
-#: once loaded, numba's kernels are faster than the numpy path from about this many elements
-MIN_ELEMENTS_LOADED = 20_000
-#: files from this many bytes start loading numba before they are read (when C is missing)
-PRELOAD_BYTES = 8_000_000
 
-SETTINGS = ("auto", "numpy", "c", "numba")
+SETTINGS = ("auto", "numpy", "c")
 
 _lock = threading.Lock()
-_module: ModuleType | None = None  # numba's kernels, once loaded
-_tried = False
 _c_module: Any = None  # the C kernels' adapter, once imported
 _c_tried = False
+
+
+class KernelBuildError(RuntimeError):
+    """The C extension imports but does not work: a build that does not match this
+    version of meshcheck (reinstall it)."""
 
 
 def _setting() -> str:
@@ -55,100 +50,44 @@ def _setting() -> str:
 
 
 def wanted(elements: int) -> bool:
-    """Whether work on arrays of `elements` rows should go to the compiled kernels.
+    """Whether work on arrays of `elements` rows should go to the C kernels.
 
-    MESHCHECK_KERNELS=numpy, =c or =numba forces a path (tests compare them); the default
-    takes the C kernels from `MIN_ELEMENTS_C` rows, else loads numba for big arrays only, so
-    small files never pay for its import.
-    """
+    MESHCHECK_KERNELS=numpy or =c forces a path (tests compare them); the default takes the
+    C kernels from `MIN_ELEMENTS_C` rows when they were built."""
     setting = _setting()
     if setting == "numpy":
         return False
     if setting == "c":
         return c_available()
-    if setting == "numba":
-        return available()
-    if c_available():
-        return elements >= MIN_ELEMENTS_C
-    if elements >= MIN_ELEMENTS or (_module is not None and elements >= MIN_ELEMENTS_LOADED):
-        return available()
-    return False
+    return elements >= MIN_ELEMENTS_C and c_available()
 
 
 def path(elements: int) -> str:
-    """The path work on `elements` rows takes: "c", "numba" or "numpy" (for reports/bench)."""
-    if not wanted(elements):
-        return "numpy"
-    return "c" if _use_c() else "numba"
-
-
-def preload(file_bytes: int) -> None:
-    """Load numba's kernels in a background thread if a file this big will likely want them
-    (only when the C kernels are missing: those import in a millisecond).
-
-    Reading and parsing run in numpy (which releases the GIL) while numba imports; the
-    first `wanted` call then waits for the load to finish, so the path taken never depends
-    on timing.
-    """
-    setting = _setting()
-    if _tried or file_bytes < PRELOAD_BYTES or setting in ("numpy", "c"):
-        return
-    if setting == "auto" and c_available():
-        return
-    threading.Thread(target=available, name="meshcheck-kernels", daemon=True).start()
+    """The path work on `elements` rows takes: "c" or "numpy" (for reports and the bench)."""
+    return "c" if wanted(elements) else "numpy"
 
 
 def c_available() -> bool:
-    """Whether the C kernels were built and import here (imported once)."""
+    """Whether the C kernels were built here (imported once); raises KernelBuildError for a
+    build that imports but fails its warm-up."""
     global _c_module, _c_tried
     if not _c_tried:
         with _lock:
             if not _c_tried:
-                _c_module = _load_c()
-                _c_tried = True
+                try:
+                    _c_module = _load_c()
+                finally:
+                    _c_tried = True
     return _c_module is not None
 
 
-def available() -> bool:
-    """Whether numba's compiled kernels are usable in this process (loads them once)."""
-    global _module, _tried
-    with _lock:
-        if not _tried:
-            _module = _load()
-            _tried = True
-    return _module is not None
-
-
-def _use_c() -> bool:
-    setting = _setting()
-    return setting == "c" or (setting == "auto" and c_available())
-
-
 def _compiled() -> Any:
-    if _use_c():
-        assert _c_module is not None, "C kernels used before c_available() returned True"
-        return _c_module
-    assert _module is not None, "kernels used before available() returned True"
-    return _module
-
-
-def _load() -> ModuleType | None:
-    """numba's compiled module, or None when numba is missing or cannot compile here."""
-    import warnings
-
-    try:
-        with warnings.catch_warnings():  # e.g. no writable cache folder: compile every time
-            warnings.simplefilter("ignore")
-            from meshcheck.core import _numba_kernels as compiled
-
-            _warm_up(compiled)
-    except Exception:  # no numba, no LLVM here, or no memory to compile: numpy still works
-        return None
-    return compiled
+    assert _c_module is not None, "C kernels used before c_available() returned True"
+    return _c_module
 
 
 def _load_c() -> Any:
-    """The C kernels behind numba's signatures, or None when the extension was not built."""
+    """The C kernels' adapter, or None when the extension was not built."""
     import importlib
 
     try:
@@ -158,14 +97,17 @@ def _load_c() -> Any:
     backend = _c_backend(_ckernels)
     try:
         _warm_up(backend)
-    except Exception:  # a broken build: numba or numpy still give the answers
-        return None
+    except Exception as error:
+        raise KernelBuildError(
+            f"meshcheck's C kernels ({_ckernels.__file__}) do not work with this version of "
+            f"meshcheck ({type(error).__name__}: {error}); reinstall meshcheck-cli"
+        ) from error
     return backend
 
 
 def _warm_up(compiled: Any) -> None:
-    """Load (or compile, the first time) every kernel now, on tiny inputs, so a failure to
-    compile shows here — and the numpy path takes over — rather than mid-analysis."""
+    """Run every kernel now, on tiny inputs, so a broken build shows here rather than
+    mid-analysis."""
     pair = np.array([0, 1], dtype=np.int64)
     triangle = np.array([[0, 1, 2]], dtype=np.int64)
     compiled.group_rows(np.zeros((2, 3), dtype=np.uint64), np.zeros(0, dtype=np.bool_), True)
@@ -177,8 +119,8 @@ def _warm_up(compiled: Any) -> None:
 
 
 def _c_backend(c: ModuleType) -> SimpleNamespace:
-    """The C functions with _numba_kernels' signatures and results: outputs of known size are
-    allocated here, the others come back as bytearrays and are viewed without a copy."""
+    """The C functions as the callers use them: outputs of known size are allocated here, the
+    others come back as bytearrays and are viewed without a copy."""
 
     def view(buffer: bytearray, dtype: Any) -> np.ndarray:
         return np.frombuffer(buffer, dtype=dtype)
@@ -267,7 +209,8 @@ def components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
 
 
 def corner_fans(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, int, np.ndarray]:
-    """(fan of each corner, fan count, vertex of each fan): see _numba_kernels.corner_fans."""
+    """(fan of each corner, fan count, vertex of each fan): the corners around each vertex
+    split into the fans of faces joined across their shared edges there."""
     labels, count, fan_vertex = _compiled().corner_fans(
         np.ascontiguousarray(faces, dtype=np.int64), n_vertices
     )
@@ -287,7 +230,7 @@ def bounding_box(points: np.ndarray, used: np.ndarray) -> tuple[np.ndarray, np.n
     """(min, max) of the used rows of (V, 3) points in one pass, = numpy's `min(axis=0)` and
     `max(axis=0)` of `points[used]`; None where those must decide (no C kernels, non-finite
     or no used points, a zero in a corner: its sign is the reduction order's)."""
-    if not (_use_c() and c_available()):
+    if _setting() == "numpy" or not c_available():
         return None
     ok, lo, hi = _compiled().bounding_box(
         np.ascontiguousarray(points, dtype=np.float64), np.ascontiguousarray(used, dtype=bool)

@@ -16,7 +16,7 @@ Broad phase: a hierarchy of uniform grids over the faces' bounding boxes. A face
 level whose cells are about as big as its box (it covers at most ~8 cells there); a pair is
 looked for on the coarser level of its two faces, in the one cell holding the low corner of the
 intersection of their boxes, so it is seen once without any global de-duplication. Candidate
-pairs are generated and tested in bounded chunks (numpy) or never stored at all (numba), so
+pairs are generated and tested in bounded chunks (numpy) or never stored at all (C), so
 memory stays bounded however the faces overlap — a giant face or all faces in one cell are
 slow (the pairs are real candidates) but never blow up memory.
 
@@ -43,8 +43,6 @@ IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
-#: from this many faces `use_kernels=None` takes the numba path (when numba imports)
-KERNEL_MIN_FACES = 20_000
 #: candidate pairs generated and tested at once on the numpy path (bounds its memory)
 CHUNK_PAIRS = 1 << 20
 #: faces whose cell entries are generated at once
@@ -77,8 +75,8 @@ def self_intersecting_pairs(
     (F,) each triangle belongs to a polygon: triangles of one group are never paired and the
     pairs are of group ids; without it group = face id. Faces with a repeated index and faces
     whose three points are exactly collinear take no part: zero-area faces are reported by
-    another check and bound no area. `use_kernels` picks the numba path (None: for
-    `KERNEL_MIN_FACES` faces or more, when numba imports); both paths give the same answer.
+    another check and bound no area. `use_kernels` picks the C path (None: wherever it was
+    built, unless MESHCHECK_KERNELS=numpy); both paths give the same answer.
     """
     V = np.ascontiguousarray(np.asarray(vertices, dtype=np.float64).reshape(-1, 3))
     F = np.ascontiguousarray(np.asarray(faces, dtype=np.int64).reshape(-1, 3))
@@ -86,8 +84,7 @@ def self_intersecting_pairs(
     kernels = _kernels() if _want_kernels(n_faces, use_kernels) else None
     if group is None:
         # the C kernels read no group as the face ids themselves (8 bytes a face fewer)
-        compact = getattr(kernels, "compact", False)
-        g = np.arange(0 if compact else n_faces, dtype=np.int64)
+        g = np.arange(0 if kernels is not None else n_faces, dtype=np.int64)
     else:
         g = np.ascontiguousarray(np.asarray(group, dtype=np.int64).reshape(-1))
         if len(g) != n_faces:
@@ -106,29 +103,9 @@ def self_intersecting_pairs(
             kernel_levels.append(int(level))
         else:
             numpy_levels.append(int(level))
-    if kernel_levels and getattr(kernels, "compact", False):
-        found.extend(_slab_pairs(kernels, mesh, kernel_levels))
-    elif kernel_levels:
+    if kernel_levels:
         assert kernels is not None
-        # the levels' (serial) bucketing runs on a thread each for big meshes
-        workers = min(len(kernel_levels), _workers()) if len(mesh.box) >= THREADED_FACES else 1
-
-        def serial() -> list[IntArray]:
-            return [
-                p
-                for lv in kernel_levels
-                for p in _kernel_pairs(kernels, mesh, _kernel_entries(kernels, mesh, lv))
-            ]
-
-        def threaded() -> list[IntArray]:
-            out: list[IntArray] = []
-            with ThreadPoolExecutor(workers) as pool:
-                grids = pool.map(lambda lv: _kernel_entries(kernels, mesh, lv), kernel_levels)
-                for grid in grids:
-                    out.extend(_kernel_pairs(kernels, mesh, grid))
-            return out
-
-        found.extend(serial() if workers == 1 else _threads_or_serial(threaded, serial))
+        found.extend(_slab_pairs(kernels, mesh, kernel_levels))
     found.extend(_numpy_levels(mesh, numpy_levels))
     pairs = np.concatenate(found) if found else empty
     if mesh.grp_ is None:
@@ -402,17 +379,15 @@ def _prepare(V: FloatArray, F: IntArray, g: IntArray) -> _Mesh | None:
 
 
 def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> _Mesh | None:
-    """= `_prepare` through the compiled kernels: numba's renumber the faces in spatial order
-    (the same faces, hence the same answers; the group ids map the pairs back), the C path
-    keeps them in place with float32 boxes (see `_Mesh`).
+    """= `_prepare` through the C kernels: the faces as given, in place (big meshes' faces
+    come in spatial order from the runner), with float32 boxes rounded outwards (they only pick
+    candidates; 24 bytes a face fewer) and the filter's signs (see `_Mesh`).
 
     Big meshes are split over a few threads. The exact axes of the faces the filter cannot
     decide are computed as in `_prepare`."""
     Vt, Vb = _scaled(V)
     n = len(F)
-    compact = getattr(kernels, "compact", False)
-    # C: float32 boxes rounded outwards (they only pick candidates; 24 bytes a face fewer)
-    box = np.empty((n, 6), dtype=np.float32 if compact else np.float64)
+    box = np.empty((n, 6), dtype=np.float32)
     ext = np.empty(n, dtype=np.float64)
     axis = np.empty(n, dtype=np.int8)
     orient = np.empty(n, dtype=np.int8)
@@ -427,57 +402,21 @@ def _prepare_compiled(V: FloatArray, F: IntArray, g: IntArray, kernels: Any) -> 
     if n_ok < 2:
         return None
     cell = _cell_size(ext if n_ok == n else ext[orient != 0], float((upper - origin).max()))
-    if compact:
-        # C: the faces as given, in place (big meshes' faces come in spatial order from the
-        # runner), with the filter's boxes and signs; the faces without area take no level
-        level = np.empty(n, dtype=np.int8)
-        kernels.face_levels(ext, orient, cell, NO_LEVEL, level)
-        del ext
-        return _Mesh(
-            idx=F,
-            box=box,
-            boxT=box.T,  # a view: only the numpy broad phase reads it
-            axis=axis,
-            orient=orient,
-            grp_=g if len(g) else None,
-            level=level,
-            origin=origin,
-            upper=upper,
-            cell=cell,
-            vt=Vt,
-        )
-    inv, dims, linear = _grid_of(origin, upper, cell)
-    if linear:
-        perm = kernels.spatial_order(box, orient, origin, inv, np.array(dims, dtype=np.int64))
-    else:
-        perm = np.flatnonzero(orient != 0)
-    idx = np.empty((n_ok, 3), dtype=np.int64)
-    fbox = np.empty((n_ok, 6), dtype=np.float64)
-    fax = np.empty(n_ok, dtype=np.int8)
-    fori = np.empty(n_ok, dtype=np.int8)
-    grp = np.empty(n_ok, dtype=np.int64)
-    level = np.empty(n_ok, dtype=np.int64)
-    pos = np.empty((n_ok, 3, 3), dtype=np.float64)
-    planes = np.empty((n_ok, 10), dtype=np.float64)
-    out = (idx, pos, fbox, planes, fax, fori, grp, level)
-    _in_ranges(
-        n_ok,
-        lambda a, b: kernels.gather_faces(Vt, F, g, box, ext, axis, orient, perm, cell, a, b, *out),
-    )
+    # the faces without area take no level
+    level = np.empty(n, dtype=np.int8)
+    kernels.face_levels(ext, orient, cell, NO_LEVEL, level)
     return _Mesh(
-        idx=idx,
-        box=fbox,
-        boxT=fbox.T,  # a view: only the exact fallback on a few pairs reads it
-        axis=fax,
-        orient=fori,
-        grp_=grp,
+        idx=F,
+        box=box,
+        boxT=box.T,  # a view: only the numpy broad phase reads it
+        axis=axis,
+        orient=orient,
+        grp_=g if len(g) else None,
         level=level,
         origin=origin,
         upper=upper,
         cell=cell,
         vt=Vt,
-        pos_=pos,
-        planes_=planes,
     )
 
 
@@ -965,74 +904,39 @@ def _group_pairs(ga: IntArray, gb: IntArray) -> IntArray:
     return np.unique(np.stack([lo, hi], axis=1), axis=0).astype(np.int64)
 
 
-# --------------------------------------------------------------------------- numba path
-
-_kernel_module: ModuleType | None = None
-_kernel_tried = False
+# --------------------------------------------------------------------------- compiled path
 
 
 def _want_kernels(n_faces: int, use_kernels: bool | None) -> bool:
     """The compiled path: the C kernels for any mesh (they import in a millisecond and are
-    ~10× faster than the numpy path even on 1k triangles), else numba's for big meshes or
-    for any mesh once loaded; MESHCHECK_KERNELS=numpy, =c or =numba forces a path, as for
-    the other kernels (=c without the C build: the numpy path)."""
+    ~10× faster than the numpy path even on 1k triangles) where they were built;
+    MESHCHECK_KERNELS=numpy forces the reference path, as for the other kernels."""
     if use_kernels is not None:
         return use_kernels
-    setting = os.environ.get("MESHCHECK_KERNELS", "auto")
-    if setting in ("numpy", "numba", "c"):
-        return setting != "numpy"
-    if _c_kernels() is not None:
-        return True
-    return n_faces >= KERNEL_MIN_FACES or _kernel_module is not None
+    if os.environ.get("MESHCHECK_KERNELS", "auto") == "numpy":
+        return False
+    return _c_kernels() is not None
 
 
 def kernels_cached() -> bool:
-    """Whether the compiled kernels load without compiling: the C build, or numba's cache
-    already holding them (a fresh install has none: the first load compiles for ~15 s,
-    which only a big batch or a big mesh repays)."""
-    import glob
-
-    if os.environ.get("MESHCHECK_KERNELS") != "numba" and _c_kernels() is not None:
-        return True
-
-    folder = os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__")
-    return bool(glob.glob(os.path.join(folder, "_numba_self_intersections.*.nbi")))
+    """Whether the compiled kernels load at once (the C build is there)."""
+    return _c_kernels() is not None
 
 
 def preload() -> bool:
     """Load (and warm) the kernels now, e.g. in a batch supervisor before it forks workers,
-    so small files run the compiled path without each worker paying numba's import."""
+    so every worker inherits them loaded."""
     if os.environ.get("MESHCHECK_KERNELS") == "numpy" or _kernels() is None:
         return False
     tetrahedron = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=np.float64)
     faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], dtype=np.int64)
-    try:
-        self_intersecting_pairs(tetrahedron, faces, use_kernels=True)
-    except Exception:  # cannot compile here: the numpy path stays
-        global _kernel_module
-        _kernel_module = None
-        return False
+    self_intersecting_pairs(tetrahedron, faces, use_kernels=True)
     return True
 
 
 def _kernels() -> Any:
-    """The compiled kernels: C (unless MESHCHECK_KERNELS=numba), else numba's (unless =c),
-    or None when neither imports (numba's loaded once, lazily)."""
-    global _kernel_module, _kernel_tried
-    setting = os.environ.get("MESHCHECK_KERNELS", "auto")
-    if setting != "numba":
-        c = _c_kernels()
-        if c is not None or setting == "c":
-            return c
-    if not _kernel_tried:
-        _kernel_tried = True
-        try:
-            from meshcheck.core import _numba_self_intersections as mod
-
-            _kernel_module = mod
-        except Exception:  # numba missing or unable to compile here: numpy path
-            _kernel_module = None
-    return _kernel_module
+    """The compiled kernels (C), or None where the extension was not built."""
+    return _c_kernels()
 
 
 _c_module: Any = None
@@ -1040,8 +944,9 @@ _c_tried = False
 
 
 def _c_kernels() -> Any:
-    """The C kernels (meshcheck/core/_ckernels.c) behind numba's signatures, or None when the
-    extension was not built or its filter constants are not predicates.py's."""
+    """The C kernels (meshcheck/core/_ckernels.c), or None when the extension was not built;
+    a build whose filter constants are not predicates.py's is an error (KernelBuildError),
+    never a silent fallback to the numpy path."""
     global _c_module, _c_tried
     if _c_tried:
         return _c_module
@@ -1050,11 +955,16 @@ def _c_kernels() -> Any:
 
     try:
         c = importlib.import_module("meshcheck.core._ckernels")
-    except ImportError:  # no compiler at install time: numba or numpy
+    except ImportError:  # no compiler at install time: the numpy path
         return None
     constants = (pr.O3_ERR, pr.O2_ERR, pr.O3_LO, pr.O3_HI, pr.O2_LO, pr.O2_HI)
     if tuple(c.SI_CONSTANTS) != constants:
-        return None
+        from meshcheck.core.kernels import KernelBuildError
+
+        raise KernelBuildError(
+            f"meshcheck's C kernels ({c.__file__}) were built with other error-filter "
+            "constants than meshcheck/core/predicates.py's; reinstall meshcheck-cli"
+        )
     _c_module = _c_adapter(c)
     return _c_module
 
@@ -1172,61 +1082,6 @@ def _threads_or_serial(threaded: Any, serial: Any) -> Any:
         if "thread" not in str(error):
             raise
     return serial()
-
-
-def _kernel_entries(kernels: Any, mesh: _Mesh, level: int) -> tuple[Any, ...]:
-    """(starts, face, corner, native) of one level with exact cell numbers (compiled)."""
-    inv, dims, _ = _grid(mesh, level)
-    grid = (mesh.box, mesh.level, level, mesh.origin, inv, np.array(dims, dtype=np.int64))
-    n_cells = dims[0] * dims[1] * dims[2]
-    ok = False
-    if n_cells <= DENSE_CELLS_PER_FACE * len(mesh.box) + (1 << 22):
-        cnt = np.zeros(n_cells, dtype=np.int32)
-        mark = np.zeros(n_cells, dtype=np.uint8)
-        starts, face, corner, native, ok = kernels.level_entries_dense(*grid, cnt, mark)
-        del cnt, mark
-    if not ok:
-        starts, face, corner, native = kernels.level_entries(*grid)
-    return starts, face, corner, native
-
-
-def _kernel_pairs(kernels: Any, mesh: _Mesh, grid: tuple[Any, ...]) -> list[IntArray]:
-    """Pairs of one level through the compiled broad + narrow phase; the pairs it cannot
-    decide with the filters alone go through the exact numpy narrow phase."""
-    starts, face, corner, native = grid
-    n_buckets = len(starts) - 1
-    if n_buckets <= 0:
-        return []
-    # threads pay off on big levels only: starting them costs ~1 ms per level
-    workers = _workers() if len(face) >= THREADED_ENTRIES else 1
-    if workers > 1:
-        sizes = np.diff(starts).astype(np.float64)
-        work = np.cumsum(sizes * sizes)
-        cuts = np.searchsorted(work, work[-1] * np.arange(1, workers) / workers)
-        bounds = np.unique(np.concatenate([[0], cuts, [n_buckets]]))
-        ranges = [(int(b0), int(b1)) for b0, b1 in itertools.pairwise(bounds)]
-    else:
-        ranges = [(0, n_buckets)]
-    args: tuple[Any, ...] = (starts, face, corner, native, mesh.box, mesh.grp, mesh.idx)
-    args += (mesh.pos, mesh.planes, mesh.axis, mesh.orient)
-
-    def run(b: tuple[int, int]) -> tuple[IntArray, IntArray]:
-        hits, undecided = kernels.level_pairs(*args, b[0], b[1])
-        return hits, undecided
-
-    def threaded() -> list[tuple[IntArray, IntArray]]:
-        with ThreadPoolExecutor(len(ranges)) as pool:
-            return list(pool.map(run, ranges))
-
-    if len(ranges) == 1:
-        results = [run(ranges[0])]
-    else:
-        results = _threads_or_serial(threaded, lambda: [run((0, n_buckets))])
-    out: list[IntArray] = []
-    for hits, undecided in results:
-        out.append(hits)
-        out.extend(_undecided_pairs(mesh, undecided))
-    return out
 
 
 def _undecided_pairs(mesh: _Mesh, undecided: IntArray) -> list[IntArray]:

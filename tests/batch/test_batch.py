@@ -293,9 +293,9 @@ def test_a_crashing_worker_prints_no_fault_dump(tmp_path) -> None:
     assert "Fatal Python error" not in result.stderr, result.stderr
 
 
-def test_a_cold_kernel_cache_is_not_compiled_for_a_small_batch(tmp_path, monkeypatch) -> None:
-    """A fresh install has no compiled self-intersection kernels: a batch of small files must
-    not pay ~15 s of compiling for them (it runs the numpy path); a warm cache is used."""
+def test_a_batch_preloads_the_kernels_only_where_they_were_built(tmp_path, monkeypatch) -> None:
+    """A batch loads the C kernels once before its workers fork; an install without them
+    (no compiler) runs the numpy path and has nothing to load."""
     from meshcheck.batch import run as batch_run
     from meshcheck.core import self_intersections
 

@@ -138,7 +138,7 @@ def test_the_fingerprint_is_paths_and_bytes_not_mtimes_or_bytecode(tmp_path: Pat
     pycache = package / "checks" / "__pycache__"
     pycache.mkdir()
     (pycache / "mc101_boundary_edge.cpython-311.pyc").write_bytes(b"bytecode")
-    (pycache / "index.nbi").write_bytes(b"numba's cache")
+    (pycache / "index.nbi").write_bytes(b"a cache")
     (package / "core" / "stray.pyc").write_bytes(b"bytecode")
     assert fingerprint(first, tmp_path) == fingerprint(second, tmp_path)
 

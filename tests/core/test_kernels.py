@@ -1,9 +1,9 @@
 """The compiled kernels give exactly the numpy path's answers (meshcheck.core.kernels).
 
-Each test computes the same thing twice, with MESHCHECK_KERNELS=numpy and with a compiled
-path (=c, the C extension; =numba), and compares every array bit for bit. A compiled path
-that is not installed is skipped — except the C kernels where MESHCHECK_REQUIRE_C=1 (CI with
-a compiler), so a broken build cannot pass as "skipped".
+Each test computes the same thing twice, with MESHCHECK_KERNELS=numpy and with the compiled
+path (=c, the C extension), and compares every array bit for bit. Where the extension is not
+built the tests are skipped — except where MESHCHECK_REQUIRE_C=1 (CI with a compiler), so a
+broken build cannot pass as "skipped".
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ from meshcheck.io.registry import EXTENSIONS
 from tests.conftest import FIXTURES
 from tests.core.test_property import damaged_surface, torus
 
-PATHS = ("c", "numba")
+PATHS = ("c",)
 
 
 def _path_available(name: str) -> bool:
-    return kernels.c_available() if name == "c" else kernels.available()
+    return kernels.c_available()
 
 
 @pytest.fixture(params=PATHS)
@@ -181,34 +181,46 @@ def test_spatial_order_is_identical(monkeypatch, compiled_path) -> None:
         np.testing.assert_array_equal(x, y)
 
 
-def test_without_numba_the_numpy_path_runs(monkeypatch) -> None:
-    """No numba (or no LLVM, or no memory to compile): the same answers, from numpy."""
-    verts, faces = torus(20, 10)
-    expected = topology.build(faces, len(verts))
-    monkeypatch.setattr(kernels, "_module", None)
-    monkeypatch.setattr(kernels, "_tried", True)
-    monkeypatch.setenv("MESHCHECK_KERNELS", "numba")
-    assert not kernels.available() and not kernels.wanted(10**9)
-    _assert_same_topology(expected, topology.build(faces, len(verts)))
-
-
-def test_without_c_auto_takes_numba_then_numpy(monkeypatch) -> None:
-    """No C build (no compiler at install): auto falls back to numba for big arrays, and to
-    numpy without numba; =c then means numpy too."""
+def test_without_c_the_numpy_path_runs(monkeypatch) -> None:
+    """No C build (no compiler at install): the same answers, from numpy; =c then means
+    numpy too."""
     verts, faces = torus(20, 10)
     expected = topology.build(faces, len(verts))
     monkeypatch.setattr(kernels, "_c_module", None)
     monkeypatch.setattr(kernels, "_c_tried", True)
     monkeypatch.setenv("MESHCHECK_KERNELS", "auto")
-    assert kernels.path(kernels.MIN_ELEMENTS_C) == "numpy"  # small: numba is not loaded for it
-    if kernels.available():
-        assert kernels.path(kernels.MIN_ELEMENTS) == "numba"
-    monkeypatch.setattr(kernels, "_module", None)
-    monkeypatch.setattr(kernels, "_tried", True)
     assert kernels.path(10**9) == "numpy"
     monkeypatch.setenv("MESHCHECK_KERNELS", "c")
     assert not kernels.wanted(10**9)
     _assert_same_topology(expected, topology.build(faces, len(verts)))
+
+
+def test_a_broken_c_build_is_an_error_not_a_silent_fallback(monkeypatch) -> None:
+    """An extension that imports but fails its warm-up would turn the fast path off without a
+    word: it raises KernelBuildError, naming the file and what to do."""
+    if not kernels.c_available():
+        pytest.skip("the C kernels are not installed")
+
+    def broken(backend) -> None:
+        raise ValueError("a kernel of another version")
+
+    monkeypatch.setattr(kernels, "_c_module", None)
+    monkeypatch.setattr(kernels, "_c_tried", False)
+    monkeypatch.setattr(kernels, "_warm_up", broken)
+    with pytest.raises(kernels.KernelBuildError, match="reinstall meshcheck-cli"):
+        kernels.c_available()
+
+
+def test_c_kernels_with_other_filter_constants_are_refused(monkeypatch) -> None:
+    from meshcheck.core import predicates, self_intersections
+
+    if self_intersections._c_kernels() is None:
+        pytest.skip("the C kernels are not installed")
+    monkeypatch.setattr(self_intersections, "_c_tried", False)
+    monkeypatch.setattr(self_intersections, "_c_module", None)
+    monkeypatch.setattr(predicates, "O3_ERR", predicates.O3_ERR * 2)
+    with pytest.raises(kernels.KernelBuildError, match="error-filter constants"):
+        self_intersections._c_kernels()
 
 
 def test_c_kernels_are_the_default_from_small_arrays(monkeypatch) -> None:
@@ -250,30 +262,6 @@ def test_c_kernels_reject_bad_input() -> None:
     group = np.empty(4, dtype=np.int64)
     assert c.group_rows(shared, b"", True, group) == 2
     assert group.tolist() == [0, 1, 0, 1]
-
-
-@pytest.mark.requires_numba
-def test_preload_loads_in_a_thread_and_settings_are_honoured(monkeypatch) -> None:
-    import threading
-
-    monkeypatch.setattr(kernels, "_c_module", None)  # numba's preload is for installs without C
-    monkeypatch.setattr(kernels, "_c_tried", True)
-    monkeypatch.setattr(kernels, "_tried", False)
-    monkeypatch.setattr(kernels, "_module", None)
-    monkeypatch.setenv("MESHCHECK_KERNELS", "numpy")
-    kernels.preload(10**9)  # forced numpy: nothing is loaded
-    assert not kernels.wanted(10**9) and not kernels._tried
-    monkeypatch.setenv("MESHCHECK_KERNELS", "auto")
-    kernels.preload(kernels.PRELOAD_BYTES - 1)  # a small file: nothing is loaded
-    assert not kernels._tried
-    assert not kernels.wanted(kernels.MIN_ELEMENTS - 1)  # small arrays never load numba
-    assert not kernels._tried
-    kernels.preload(kernels.PRELOAD_BYTES)
-    for loader in threading.enumerate():
-        if loader.name == "meshcheck-kernels":  # still loading (else it already finished)
-            loader.join(timeout=120)
-    assert kernels._tried and kernels._module is not None
-    assert kernels.wanted(kernels.MIN_ELEMENTS_LOADED)  # once loaded, from 20k rows
 
 
 def test_a_big_file_under_a_memory_limit_fails_cleanly(tmp_path) -> None:

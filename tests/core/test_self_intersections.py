@@ -19,7 +19,7 @@ from meshcheck.core import predicates as pr
 from meshcheck.core import self_intersections as si
 from meshcheck.core.self_intersections import self_intersecting_pairs, self_intersection_summary
 
-HAS_NUMBA = si._kernels() is not None
+HAS_KERNELS = si._kernels() is not None
 
 
 # --------------------------------------------------------------------------- reference
@@ -159,7 +159,8 @@ def run(vertices, faces, group=None, kernels=False):
     )
 
 
-PATHS = [False, pytest.param(True, marks=pytest.mark.skipif(not HAS_NUMBA, reason="no numba"))]
+NO_KERNELS = pytest.mark.skipif(not HAS_KERNELS, reason="the C kernels are not built")
+PATHS = [False, pytest.param(True, marks=NO_KERNELS)]
 
 
 def count(vertices, faces, group=None, kernels=False):
@@ -496,7 +497,7 @@ def test_matches_reference(mesh):
     V, F, group = mesh
     ref = reference_pairs(V, F, group)
     np.testing.assert_array_equal(run(V, F, group), ref)
-    if HAS_NUMBA:
+    if HAS_KERNELS:
         np.testing.assert_array_equal(run(V, F, group, kernels=True), ref)
 
 
@@ -510,9 +511,9 @@ def _perturbed_cluster(seed, n=60):
     return V, F
 
 
-@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+@pytest.mark.skipif(not HAS_KERNELS, reason="the C kernels are not built")
 @pytest.mark.parametrize("seed", range(4))
-def test_numpy_equals_numba_and_reference(seed):
+def test_numpy_equals_compiled_and_reference(seed):
     V, F = _perturbed_cluster(seed)
     ref = reference_pairs(V, F)
     np.testing.assert_array_equal(run(V, F), ref)
@@ -541,7 +542,7 @@ def test_torus_and_overlapping_tori(monkeypatch):
     base = run(V, FF)
     assert len(base) > 0
     assert (base[:, 0] < len(F)).all() and (base[:, 1] >= len(F)).all()
-    if HAS_NUMBA:
+    if HAS_KERNELS:
         np.testing.assert_array_equal(run(V, FF, kernels=True), base)
     # tiny chunks split cells' pair rows across chunks: same answer
     monkeypatch.setattr(si, "CHUNK_PAIRS", 997)
@@ -586,7 +587,7 @@ def _random_faces(seed, n=400):
     return V, F
 
 
-@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+@pytest.mark.skipif(not HAS_KERNELS, reason="the C kernels are not built")
 @pytest.mark.parametrize("seed", range(3))
 def test_compiled_prepare_equals_numpy(seed, monkeypatch):
     k = si._kernels()
@@ -632,7 +633,7 @@ def test_compiled_prepare_equals_numpy(seed, monkeypatch):
         assert (np.diff(key) >= 0).all()
 
 
-@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+@pytest.mark.skipif(not HAS_KERNELS, reason="the C kernels are not built")
 def test_compiled_prepare_degenerate_inputs():
     k = si._kernels()
     V = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0]], dtype=np.float64)
@@ -646,7 +647,7 @@ def test_compiled_prepare_degenerate_inputs():
     assert si._prepare_compiled(W, F, g[:2], k) is None  # coincident corners: no area
 
 
-@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+@pytest.mark.skipif(not HAS_KERNELS, reason="the C kernels are not built")
 def test_kernel_pieces_equal_numpy():
     k = si._kernels()
     rng = np.random.default_rng(3)
@@ -666,7 +667,7 @@ def _bucket_sets(starts, face, native):
     )
 
 
-@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+@pytest.mark.skipif(not HAS_KERNELS, reason="the C kernels are not built")
 def test_compiled_entries_equal_numpy():
     k = si._kernels()
     V, F = _perturbed_cluster(5, n=200)
@@ -709,7 +710,7 @@ def _common_cell(mesh, faces, inv):
     return lo
 
 
-@pytest.mark.skipif(not HAS_NUMBA, reason="no numba")
+@pytest.mark.skipif(not HAS_KERNELS, reason="the C kernels are not built")
 def test_compiled_fallbacks_and_threads_same_answer(monkeypatch):
     P, F = _torus(40, 20)
     Q, G = _torus(40, 20, shift=(0.5, 0.25, 0.125))
