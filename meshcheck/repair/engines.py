@@ -23,6 +23,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,72 +60,104 @@ LIBIGL_KEPT_JOB = "meshcheck.repair.engines:libigl_solid_kept_job"
 
 def run_job(engine: str, target: str, payload: dict[str, Any], limits: Limits) -> Any:
     """Run `target(payload)` in a child process; return its result or raise EngineError."""
-    root = str(Path(__file__).resolve().parent.parent.parent)
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
-    env.setdefault("QT_QPA_PLATFORM", "offscreen")
-    _sweep_orphaned_folders()
-    with tempfile.TemporaryDirectory(prefix=_FOLDER_PREFIX) as folder:
-        with open(os.path.join(folder, _OWNER), "w") as owner:
-            owner.write(str(os.getpid()))
-        job_path = os.path.join(folder, "job.pickle")
-        result_path = os.path.join(folder, "result.pickle")
-        log_path = os.path.join(folder, "log.txt")
-        job = {
-            "target": target,
-            "payload": payload,
-            "memory": int(limits.memory),
-            "timeout": float(limits.timeout),
-            "sys_path": [os.path.abspath(p) for p in sys.path if p],
-            "parent": os.getpid(),
-        }
-        with open(job_path, "wb") as handle:
-            pickle.dump(job, handle, protocol=pickle.HIGHEST_PROTOCOL)
-        command = [sys.executable, "-m", "meshcheck.repair._child", job_path, result_path]
-        if limits.clock is not None:
-            limits.clock.engine(True)
-        try:
-            status = _wait_for_child(engine, command, env, folder, log_path, limits)
-        finally:
-            if limits.clock is not None:
-                limits.clock.engine(False)
-        tail = _tail(log_path)
-        if status < 0 or not os.path.exists(result_path):
-            raise EngineError("MC020", _death(engine, status, limits) + tail)
-        with open(result_path, "rb") as handle:
-            outcome = pickle.load(handle)
-    if outcome.get("memory_error"):
-        raise EngineError(
-            "MC020", f"{engine} ran out of memory (limit {_size(limits.memory)})" + tail
-        )
-    if "error" in outcome:
-        raise EngineError("MC021", f"{engine} failed: {outcome['error']}")
-    return outcome["result"]
+    return start_job(engine, target, payload, limits).result()
 
 
-def _wait_for_child(
-    engine: str, command: list[str], env: dict[str, str], folder: str, log_path: str, limits: Limits
-) -> int:
-    """Start the engine's child and wait for it within the limit; its exit status."""
-    with open(log_path, "wb") as log:
-        child = subprocess.Popen(
-            command, stdin=subprocess.DEVNULL, stdout=log, stderr=log, env=env, cwd=folder
-        )
+class Job:
+    """An engine job running in its child process (`start_job`); `result()` waits for it
+    within its limits. Why: a second opinion on the written file can run on the second core
+    while meshcheck's own check of the same bytes runs on the first."""
+
+    def __init__(self, engine: str, target: str, payload: dict[str, Any], limits: Limits) -> None:
+        root = str(Path(__file__).resolve().parent.parent.parent)
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
+        env.setdefault("QT_QPA_PLATFORM", "offscreen")
+        _sweep_orphaned_folders()
+        self.engine, self.limits = engine, limits
+        self._folder = tempfile.TemporaryDirectory(prefix=_FOLDER_PREFIX)
+        folder = self._folder.name
         try:
-            status = child.wait(timeout=limits.timeout)
-        except subprocess.TimeoutExpired:
-            child.kill()
-            child.wait()
-            raise EngineError(
-                "MC020",
-                f"{engine} did not finish within the time limit ({limits.timeout:g} s) "
-                "and was stopped",
-            ) from None
-        except BaseException:  # interrupted: never leave an engine running behind us
-            child.kill()
-            child.wait()
+            with open(os.path.join(folder, _OWNER), "w") as owner:
+                owner.write(str(os.getpid()))
+            job_path = os.path.join(folder, "job.pickle")
+            self._result_path = os.path.join(folder, "result.pickle")
+            self._log_path = os.path.join(folder, "log.txt")
+            job = {
+                "target": target,
+                "payload": payload,
+                "memory": int(limits.memory),
+                "timeout": float(limits.timeout),
+                "sys_path": [os.path.abspath(p) for p in sys.path if p],
+                "parent": os.getpid(),
+            }
+            with open(job_path, "wb") as handle:
+                pickle.dump(job, handle, protocol=pickle.HIGHEST_PROTOCOL)
+            command = [sys.executable, "-m", "meshcheck.repair._child", job_path, self._result_path]
+            with open(self._log_path, "wb") as log:
+                self._child = subprocess.Popen(
+                    command, stdin=subprocess.DEVNULL, stdout=log, stderr=log, env=env, cwd=folder
+                )
+            self._started = time.monotonic()
+        except BaseException:
+            self._folder.cleanup()
             raise
-    return status
+
+    def result(self) -> Any:
+        """The job's result (waiting for it), or EngineError; the job folder is removed."""
+        limits = self.limits
+        try:
+            if limits.clock is not None:
+                limits.clock.engine(True)
+            try:
+                status = _wait(self.engine, self._child, limits, self._started)
+            finally:
+                if limits.clock is not None:
+                    limits.clock.engine(False)
+            tail = _tail(self._log_path)
+            if status < 0 or not os.path.exists(self._result_path):
+                raise EngineError("MC020", _death(self.engine, status, limits) + tail)
+            with open(self._result_path, "rb") as handle:
+                outcome = pickle.load(handle)
+        finally:
+            self._folder.cleanup()
+        if outcome.get("memory_error"):
+            raise EngineError(
+                "MC020", f"{self.engine} ran out of memory (limit {_size(limits.memory)})" + tail
+            )
+        if "error" in outcome:
+            raise EngineError("MC021", f"{self.engine} failed: {outcome['error']}")
+        return outcome["result"]
+
+    def cancel(self) -> None:
+        """Stop the child (an answer no longer wanted) and remove its folder."""
+        if self._child.poll() is None:
+            self._child.kill()
+            self._child.wait()
+        self._folder.cleanup()
+
+
+def start_job(engine: str, target: str, payload: dict[str, Any], limits: Limits) -> Job:
+    """Start `target(payload)` in a child process and return at once (`Job.result()`)."""
+    return Job(engine, target, payload, limits)
+
+
+def _wait(engine: str, child: subprocess.Popen, limits: Limits, started: float) -> int:
+    """Wait for a started engine child within what is left of its time limit."""
+    left = max(0.0, limits.timeout - (time.monotonic() - started))
+    try:
+        return child.wait(timeout=left)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        child.wait()
+        raise EngineError(
+            "MC020",
+            f"{engine} did not finish within the time limit ({limits.timeout:g} s) and was stopped",
+        ) from None
+    except BaseException:  # interrupted: never leave an engine running behind us
+        child.kill()
+        child.wait()
+        raise
 
 
 _FOLDER_PREFIX = "meshcheck-engine-"

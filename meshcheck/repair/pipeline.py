@@ -500,17 +500,25 @@ def prove_and_install(
     written = False
     backup_path = None
     verifier = None
+    # the second opinions start first, on the other core, while our own check reads the bytes
+    second: Any = None
+    if options.verify:
+        payload: dict[str, Any] = {"data": encoded.data, "name": "written" + suffix}
+        if suffix == ".3mf":  # its loader reads objects where they are, not the build
+            payload["pymeshlab"] = False
+        try:
+            second = engines.start_job("verifier", engines.VERIFY_JOB, payload, options.limits)
+        except OSError as error:
+            verifier = {"error": {"code": "MC020", "message": f"verifier: {error.strerror}"}}
     try:
         # the proof is of the exact bytes to be written, before anything touches the disk
         reader_name = os.path.splitext(target)[0] + suffix
         after = _renamed(check_bytes(reader_name, encoded.data, options.check_options()), target)
         proof = diff(before, after)
-        if options.verify and after.status == "ok" and after.stats and after.stats["faces"]:
-            payload = {"data": encoded.data, "name": "written" + suffix}
+        if second is not None and after.status == "ok" and after.stats and after.stats["faces"]:
+            job, second = second, None
             try:
-                if suffix == ".3mf":  # its loader reads objects where they are, not the build
-                    payload["pymeshlab"] = False
-                verifier = engines.run_job("verifier", engines.VERIFY_JOB, payload, options.limits)
+                verifier = job.result()
                 if suffix == ".3mf":
                     verifier["pymeshlab"] = {
                         "error": "not asked: its 3MF loader does not place the build's objects"
@@ -535,6 +543,8 @@ def prove_and_install(
         return error_report(request, "MC021", f"could not write {where}: {error.strerror}", steps)
     finally:
         writers.discard(temp)
+        if second is not None:  # not wanted after all (nothing to judge): stopped
+            second.cancel()
     verdict = _verdict(request, proof, failing, blocked, written, target)
     return FixReport(
         input=request.input,
