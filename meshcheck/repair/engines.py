@@ -423,7 +423,13 @@ def verify_job(payload: dict[str, Any]) -> dict[str, Any]:
 
         try:
             ms = pymeshlab.MeshSet()
-            ms.load_new_mesh(path)
+            if path.endswith(".stl"):
+                # an STL is a list of corners: pymeshlab's reader joins them by a slow search
+                # (2.4 s for a million triangles); it is given the exactly joined triangles
+                # manifold3d gets, and judges their topology itself
+                ms.add_mesh(pymeshlab.Mesh(vertex_matrix=positions, face_matrix=faces))
+            else:
+                ms.load_new_mesh(path)
             opinion["pymeshlab"] = _measures(ms)
         except Exception as error:  # an opinion that could not be formed is still an opinion
             opinion["pymeshlab"] = {"error": f"{type(error).__name__}: {error}"}
