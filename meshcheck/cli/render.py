@@ -20,6 +20,7 @@ import click
 
 from meshcheck.cli.output import printable
 from meshcheck.model import ExitCode
+from meshcheck.printers import PROFILES
 
 #: the camera directions of meshcheck.report.raster.VIEWS (spelt here so --help loads no numpy)
 VIEW_NAMES = ("iso", "front", "back", "left", "right", "top", "bottom")
@@ -55,8 +56,22 @@ VIEW_NAMES = ("iso", "front", "back", "left", "right", "top", "bottom")
     help="Seconds reading, analysing and drawing MESH may take before it is stopped with "
     "nothing written (MC010, as check --timeout).",
 )
+@click.option(
+    "--printer",
+    type=click.Choice(tuple(PROFILES)),
+    default=None,
+    metavar="PROFILE",
+    help="Also draw print readiness for this printer profile: faces on walls thinner than its "
+    "minimum striped green (MC601), overhangs banded violet (MC602); `meshcheck printers`.",
+)
 def render(
-    input_path: str, output: str, width: int, height: int, direction: str, timeout: float
+    input_path: str,
+    output: str,
+    width: int,
+    height: int,
+    direction: str,
+    timeout: float,
+    printer: str | None,
 ) -> None:
     """Draw MESH and its defects as a PNG: shells in their colours, hole boundaries red,
     non-manifold edges dashed orange, pinch vertices as diamonds, faces to flip hatched,
@@ -67,7 +82,7 @@ def render(
     from meshcheck.repair.deadline import ChildDied, TimedOut, run_within
 
     try:
-        data = run_within(timeout, _picture, input_path, width, height, direction)
+        data = run_within(timeout, _picture, input_path, width, height, direction, printer)
     except (TimedOut, ChildDied) as error:
         code = "MC010" if isinstance(error, TimedOut) else "MC014"
         click.echo(
@@ -96,13 +111,16 @@ def render(
     sys.exit(int(ExitCode.OK))
 
 
-def _picture(input_path: str, width: int, height: int, direction: str) -> bytes:
+def _picture(
+    input_path: str, width: int, height: int, direction: str, printer: str | None = None
+) -> bytes:
     """The PNG (run in the child `--timeout` stops: reading and drawing are the slow part)."""
     from meshcheck.options import CheckOptions
     from meshcheck.report.raster import render_png
     from meshcheck.report.view import defect_view
 
-    return render_png(defect_view(input_path, CheckOptions()), width, height, direction)
+    options = CheckOptions(printer=printer)
+    return render_png(defect_view(input_path, options), width, height, direction)
 
 
 def _refuse_input_as_output(input_path: str, output: str) -> None:

@@ -631,6 +631,18 @@ def _swatch(mark: str, colour: str) -> str:
             + "".join(f'<line x1="{x}" y1="13" x2="{x + 12}" y2="1"/>' for x in range(-10, 28, 4))
             + '</g><rect x="1" y="1" width="26" height="12" fill="none" stroke="#666"/>'
         ),
+        "striped face": (
+            f'<rect x="1" y="1" width="26" height="12" fill="#d8d8d8"/><g stroke="{colour}" '
+            'stroke-width="2">'
+            + "".join(f'<line x1="{x}" y1="1" x2="{x}" y2="13"/>' for x in range(3, 27, 4))
+            + '</g><rect x="1" y="1" width="26" height="12" fill="none" stroke="#666"/>'
+        ),
+        "banded face": (
+            f'<rect x="1" y="1" width="26" height="12" fill="#d8d8d8"/><g stroke="{colour}" '
+            'stroke-width="2">'
+            + "".join(f'<line x1="1" y1="{y}" x2="27" y2="{y}"/>' for y in (3, 7, 11))
+            + '</g><rect x="1" y="1" width="26" height="12" fill="none" stroke="#666"/>'
+        ),
         "dotted face": (
             '<rect x="1" y="1" width="26" height="12" fill="#d8d8d8" stroke="#666"/>'
             + "".join(

@@ -6,7 +6,8 @@ contract a test harness reads); every other colour stays outside that range: she
 muted with G close to R, so shading that brings R under 170 brings G down with it. The defect
 colours follow the Okabe–Ito set where they can (distinct under the common colour-vision types),
 and each class also has its own mark: solid thick lines, dashed lines, diamonds, hatching (the
-faces a repair changed, shown by `fix --format html`, are hatched the other way, in sky blue).
+faces a repair changed, shown by `fix --format html`, are hatched the other way, in sky blue),
+dots, and for print readiness vertical stripes (thin walls) and horizontal bands (overhangs).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ OVERLAY_STYLE: dict[str, tuple[tuple[int, int, int], str, str]] = {
     "pinch": ((0, 114, 178), "diamond", "pinch vertex (MC301)"),
     "flip": ((204, 121, 167), "hatched face", "face to flip (MC401/402/403)"),
     "crossing": ((240, 228, 66), "dotted face", "self-intersecting face (MC504)"),
+    "thin": ((0, 158, 115), "striped face", "wall thinner than the minimum (MC601)"),
+    "overhang": ((117, 112, 179), "banded face", "overhang that needs supports (MC602)"),
     "changed": ((86, 180, 233), "hatched face", "face changed by the repair (fix)"),
 }
 

@@ -51,7 +51,7 @@ VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] 
 #: pixel labels of a Picture: what each pixel shows (legend pixels carry their class's label)
 BACKGROUND_LABEL, FRONT_LABEL, BACK_LABEL = 0, 1, 2
 CLASS_LABEL: dict[str, int] = {name: 3 + k for k, name in enumerate(OVERLAY_CODES)}
-LEGEND_TEXT_LABEL = 9
+LEGEND_TEXT_LABEL = 3 + len(OVERLAY_CODES)  # after every class's label
 
 #: neutral ink of the legend text (not a class colour: grey, far from every palette colour)
 INK = (60, 60, 60)
@@ -64,7 +64,9 @@ DEPTH_BIAS = 0.003  # of the model's depth range, plus DEPTH_BIAS_PX pixels' wor
 DEPTH_BIAS_PX = 2.0
 
 #: faces under lines under points; the boundary red over the dashed orange
-_DRAW_ORDER = ("changed", "flip", "crossing", "nonmanifold", "boundary", "pinch")
+_DRAW_ORDER = (
+    "changed", "overhang", "thin", "flip", "crossing", "nonmanifold", "boundary", "pinch",
+)  # fmt: skip
 _EMPTY = np.iinfo(np.int64).max
 _DEPTH_STEPS = (1 << 31) - 1
 _TILES = (1, 2, 4, 8, 16, 32)
@@ -634,12 +636,18 @@ def _draw_faces(
 
 
 def _face_mark(name: str, cols: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Where a face class paints: 3-px diagonal stripes every 7 px (flip), 2×2 dots every
-    5 px (crossing); fixed to the picture's pixels, so touching faces continue the pattern."""
+    """Where a face class paints: 3-px diagonal stripes every 7 px (flip, and the other way
+    for changed faces), 2-px vertical stripes (thin walls) or horizontal bands (overhangs)
+    every 6 px, 2×2 dots every 5 px (crossing); fixed to the picture's pixels, so touching
+    faces continue the pattern."""
     if name == "flip":
         return np.asarray((cols + rows) % 7 < 3)
     if name == "changed":  # hatched the other way
         return np.asarray((cols - rows) % 7 < 3)
+    if name == "thin":  # vertical stripes
+        return np.asarray(cols % 6 < 2)
+    if name == "overhang":  # horizontal bands
+        return np.asarray(rows % 6 < 2)
     return np.asarray((cols % 5 < 2) & (rows % 5 < 2))
 
 

@@ -4,7 +4,8 @@ The findings name elements by number; a picture needs them as positions. `defect
 analysis once (`meshcheck.runner.inspect`) and turns its Context into arrays a viewer draws
 without computing anything: the model's triangles with their shell, and one overlay per defect
 class — boundary edges (holes), non-manifold edges, pinch vertices, faces to flip (inconsistent
-patches and inverted shells) and self-intersecting faces. Overlays carry their own coordinates,
+patches and inverted shells), self-intersecting faces and, with print readiness on, faces on
+walls thinner than the minimum wall and faces that overhang. Overlays carry their own coordinates,
 so they stay exact when a big model is shown reduced (`reduce_for_display`, a numpy vertex
 clustering to at most `DISPLAY_TRIANGLES`).
 """
@@ -31,6 +32,8 @@ OVERLAY_CODES: dict[str, tuple[str, ...]] = {
     "pinch": ("MC301",),
     "flip": ("MC401", "MC402", "MC403"),
     "crossing": ("MC504", "MC505"),  # every crossing pair found; MC505 names the dependent ones
+    "thin": ("MC601",),  # print readiness: faces on walls below the minimum wall
+    "overhang": ("MC602",),  # print readiness: faces that need supports
     "changed": (),  # faces `fix` changed (its HTML page); no check code
 }
 
@@ -106,6 +109,8 @@ def view_of(report: FileReport, ctx: Any, display_triangles: int = DISPLAY_TRIAN
         _points("pinch", points[np.flatnonzero(topo.pinch_vertices)]),
         _triangles("flip", points, faces[_faces_to_flip(ctx)]),
         _triangles("crossing", *_crossing_triangles(ctx, points, faces)),
+        _triangles("thin", *_print_triangles(ctx, points, faces, "thin_faces")),
+        _triangles("overhang", *_print_triangles(ctx, points, faces, "overhang_faces")),
     )
     full = int(faces.shape[0])
     display_points, display_faces, display_shell = points, faces, shell
@@ -149,6 +154,19 @@ def _crossing_triangles(ctx: Any, points: np.ndarray, faces: np.ndarray) -> tupl
     polygons = np.unique(ctx.polygon_of_geometry[found.pairs.reshape(-1)])
     measured = np.flatnonzero(np.isin(ctx.polygon_of_geometry, polygons))
     triangles = np.asarray(ctx.mesh.faces)[ctx.geometry_faces[measured]]
+    return np.asarray(ctx.mesh.vertices, dtype=np.float64), triangles
+
+
+def _print_triangles(ctx: Any, points: np.ndarray, faces: np.ndarray, which: str) -> tuple:
+    """(points, triangles) of the measured faces print readiness found (`which`: the
+    `PrintReadiness` field, thin or overhanging faces); none when it did not run."""
+    printing = (ctx.cache or {}).get("print")
+    if printing is None or not len(getattr(printing, which)):
+        return points, faces[:0]
+    ids = np.asarray(getattr(printing, which), dtype=np.int64)
+    if ctx.polygon_of_geometry is None:  # measured faces are the topology's triangles
+        return points, faces[ids]
+    triangles = np.asarray(ctx.mesh.faces)[ctx.geometry_faces[ids]]
     return np.asarray(ctx.mesh.vertices, dtype=np.float64), triangles
 
 

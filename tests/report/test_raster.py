@@ -492,3 +492,28 @@ def test_triangulation_dependent_crossings_are_drawn_with_the_crossings() -> Non
     crossing = next(o for o in view.overlays if o.name == "crossing")
     assert crossing.found > 0
     assert "MC505" in OVERLAY_CODES["crossing"]
+
+
+@pytest.mark.parametrize(
+    ("fixture", "name", "direction", "found"),
+    [("thin_plate.stl", "thin", "front", 12), ("t_overhang.stl", "overhang", "bottom", 4)],
+)
+def test_print_readiness_is_drawn_when_a_printer_is_given(
+    fixture: str, name: str, direction: str, found: int
+) -> None:
+    """Faces on walls below the minimum wall (MC601) and overhangs (MC602) are overlay classes
+    of their own, drawn in their colour, in the legend — only with a printer profile."""
+    from meshcheck.report.view import OVERLAY_CODES
+
+    plain = defect_view(str(FIXTURES / fixture), CheckOptions())
+    assert name not in {o.name for o in plain.overlays}
+    view = defect_view(str(FIXTURES / fixture), CheckOptions(printer="fdm-0.4"))
+    overlay = next(o for o in view.overlays if o.name == name)
+    assert overlay.found == found and overlay.kind == "triangles"
+    assert {"thin": "MC601", "overhang": "MC602"}[name] in OVERLAY_CODES[name]
+    picture = render_picture(view, 400, 300, direction)
+    mask = picture.label == CLASS_LABEL[name]
+    legend_top = 300 - raster._legend_height(view, 400, 300)
+    assert mask[:legend_top].sum() > 20  # on the model, not only the legend
+    assert mask[legend_top:].any()  # and in the legend
+    assert (picture.rgb[mask] == OVERLAY_STYLE[name][0]).all()

@@ -21,7 +21,7 @@
   var canvas = document.getElementById("mc-canvas");
   var messageEl = document.getElementById("mc-message");
   var fallbackEl = document.getElementById("mc-fallback");
-  var ORDER = ["boundary", "nonmanifold", "pinch", "flip", "crossing"];
+  var ORDER = ["boundary", "nonmanifold", "pinch", "flip", "crossing", "thin", "overhang"];
 
   var renderer = null;
   var headlight = null;
@@ -401,6 +401,22 @@
       "  gl_FragColor = vec4(colour, 1.0);",
       "}",
     ],
+    striped: [
+      "uniform vec3 colour;",
+      "uniform float ratio;",
+      "void main() {",
+      "  if (mod(gl_FragCoord.x, 6.0 * ratio) >= 2.0 * ratio) discard;",
+      "  gl_FragColor = vec4(colour, 1.0);",
+      "}",
+    ],
+    banded: [
+      "uniform vec3 colour;",
+      "uniform float ratio;",
+      "void main() {",
+      "  if (mod(gl_FragCoord.y, 6.0 * ratio) >= 2.0 * ratio) discard;",
+      "  gl_FragColor = vec4(colour, 1.0);",
+      "}",
+    ],
     dotted: [
       "uniform vec3 colour;",
       "uniform float ratio;",
@@ -481,7 +497,9 @@
     } else {
       var tg = new THREE.BufferGeometry();
       tg.setAttribute("position", new THREE.BufferAttribute(coordinates, 3));
-      var kind = style.mark === "dotted face" ? "dotted" : "hatched";
+      var kind = { "dotted face": "dotted", "striped face": "striped", "banded face": "banded" }[
+        style.mark
+      ] || "hatched";
       object = new THREE.Mesh(tg, patternMaterial(kind, style.rgb));
     }
     overlayObjects[overlay.name] = add(object, order);
