@@ -42,13 +42,17 @@ def snap_new_points(
     if len(F) == 0 or delta <= 0 or not np.asarray(movable).any():
         return V, F, all_faces, all_vertices, 0
     movable = np.asarray(movable, dtype=bool)
-    # every edge in both directions: u may move onto v
-    u = np.concatenate([F.reshape(-1), np.roll(F, -1, axis=1).reshape(-1)])
-    v = np.concatenate([np.roll(F, -1, axis=1).reshape(-1), F.reshape(-1)])
-    length2 = np.einsum("ij,ij->i", V[u] - V[v], V[u] - V[v])
+    # the faces with a new point (few: the cut region), each edge in both directions: u may
+    # move onto v
+    near = F[movable[F].any(axis=1)]
+    u = np.concatenate([near.reshape(-1), np.roll(near, -1, axis=1).reshape(-1)])
+    v = np.concatenate([np.roll(near, -1, axis=1).reshape(-1), near.reshape(-1)])
     # a new point moves onto an input vertex, or onto a new point of smaller index (so the
     # moves form a forest and cannot run in a circle)
-    candidate = movable[u] & (length2 < delta * delta) & (~movable[v] | (v < u)) & (u != v)
+    keep = movable[u] & (~movable[v] | (v < u)) & (u != v)
+    u, v = u[keep], v[keep]
+    length2 = np.einsum("ij,ij->i", V[u] - V[v], V[u] - V[v])
+    candidate = length2 < delta * delta
     if not candidate.any():
         return V, F, all_faces, all_vertices, 0
     u, v, length2 = u[candidate], v[candidate], length2[candidate]
@@ -101,13 +105,18 @@ def merge_vertices(
     `target[i]` (a vertex that is its own target): faces that lost a corner dropped, faces
     that became one triangle wound both ways cancelled, unused vertices removed."""
     mapped = target[faces]
-    proper = (
-        (mapped[:, 0] != mapped[:, 1])
-        & (mapped[:, 1] != mapped[:, 2])
-        & (mapped[:, 2] != mapped[:, 0])
-    )
-    kept = np.flatnonzero(proper).astype(np.int64)
-    kept = kept[_uncancelled(mapped[proper])]
+    moved = target != np.arange(len(target))
+    # only a face that lost a vertex, or one through a vertex something moved onto, can
+    # collapse or meet its reverse: the rest of the mesh is kept as it is, unsorted
+    hub = np.zeros(len(target), dtype=bool)
+    hub[target[moved]] = True
+    touched = moved[faces].any(axis=1) | hub[mapped].any(axis=1)
+    near = np.flatnonzero(touched)
+    rows = mapped[near]
+    proper = (rows[:, 0] != rows[:, 1]) & (rows[:, 1] != rows[:, 2]) & (rows[:, 2] != rows[:, 0])
+    near = near[proper]
+    near = near[_uncancelled(mapped[near])]
+    kept = np.sort(np.concatenate([np.flatnonzero(~touched), near])).astype(np.int64)
     out_faces = mapped[kept]
     used, renumbered = np.unique(out_faces, return_inverse=True)
     return vertices[used], renumbered.reshape(-1, 3).astype(np.int64), kept, used.astype(np.int64)

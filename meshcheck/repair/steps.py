@@ -209,8 +209,25 @@ def remove_unreferenced(state: MeshState) -> tuple[MeshState, StepRecord]:
     )
 
 
+#: the last state's `_topology` (a weak reference to the state, and the answer): steps that
+#: leave the mesh as it was hand the same state on, and the next step reads its topology
+#: again (on a million triangles each build costs a quarter of a second)
+_LAST_TOPOLOGY: list[tuple[Any, Any]] = []
+
+
 def _topology(state: MeshState) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
-    """Topology of the non-degenerate faces; also their ids, the topo faces and positions."""
+    """Topology of the non-degenerate faces; also their ids, the topo faces and positions
+    (read-only: the answer is shared with the next step that is given the same state)."""
+    import weakref
+
+    if _LAST_TOPOLOGY and _LAST_TOPOLOGY[0][0]() is state:
+        return _LAST_TOPOLOGY[0][1]
+    result = _build_topology(state)
+    _LAST_TOPOLOGY[:] = [(weakref.ref(state), result)]
+    return result
+
+
+def _build_topology(state: MeshState) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
     from meshcheck.core.topology import build
 
     topo_faces, count, groups = state.topo_faces()

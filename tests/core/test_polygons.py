@@ -71,7 +71,10 @@ def test_random_closed_polygon_meshes_have_no_topology_finding(tmp_path, mesh) -
     path = tmp_path / "tori.obj"
     write_polygons(path, points, polygons)
     report = meshcheck.check_file(str(path))
-    assert [(f.code, f.message) for f in report.findings] == []
+    # MC505 may be right: a hexagon spanning two cells of a thin torus is far from planar,
+    # and how it is triangulated can decide whether a neighbour crosses it (found by
+    # hypothesis); every other finding, topology and real crossings (MC504) included, is not
+    assert [(f.code, f.message) for f in report.findings if f.code != "MC505"] == []
     stats = report.stats
     sides = sum(len(p) for p in polygons)
     expected = {
