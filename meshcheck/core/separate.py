@@ -154,6 +154,65 @@ def drop_flat_shells(
     )
 
 
+#: a shell is planar when no vertex is farther from the plane of its largest face than this
+#: fraction of the shell's extent (a cone from a loop's centroid, rounded, is that close)
+PLANAR_RATIO = 1e-9
+
+
+def drop_planar_shells(
+    vertices: FloatArray, faces: IntArray
+) -> tuple[FloatArray, IntArray, IntArray, IntArray, int]:
+    """(vertices, faces, kept_faces, kept_vertices, dropped): the closed surface without the
+    shells that lie in one plane (every vertex within PLANAR_RATIO of the shell's extent of
+    the plane of its largest face). Why: such a shell — a loose triangle closed by a cone
+    from its centroid, a doubled sheet — adds nothing to the winding number anywhere off its
+    plane, so the nonzero-rule solid is the same without it; left in, it only costs the
+    exact remesher (which is slowest on coplanar pieces) its time. Unlike
+    `drop_flat_shells`, this may run before the crossings are resolved: a shell that crosses
+    itself with volumes that cancel is not planar, so it is kept."""
+    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    n = len(vertices)
+    all_faces = np.arange(len(F), dtype=np.int64)
+    all_vertices = np.arange(n, dtype=np.int64)
+    if len(F) == 0:
+        return vertices, F, all_faces, all_vertices, 0
+    label = _components(n, F.reshape(-1), np.roll(F, -1, axis=1).reshape(-1))[F[:, 0]]
+    shells = int(label.max()) + 1
+    a, b, c = vertices[F[:, 0]], vertices[F[:, 1]], vertices[F[:, 2]]
+    cross = np.cross(b - a, c - a)
+    twice = np.linalg.norm(cross, axis=1)
+    # each shell's largest face: its plane
+    order = np.lexsort((-twice, label))
+    first = order[np.r_[True, label[order][1:] != label[order][:-1]]]
+    unit = cross[first] / np.maximum(twice[first], 1e-300)[:, None]
+    origin = a[first]
+    corner_shell = np.repeat(label, 3)
+    corners = vertices[F.reshape(-1)]
+    offset = np.abs(np.einsum("ij,ij->i", corners - origin[corner_shell], unit[corner_shell]))
+    farthest = np.zeros(shells)
+    np.maximum.at(farthest, corner_shell, offset)
+    low = np.full((shells, 3), np.inf)
+    high = np.full((shells, 3), -np.inf)
+    np.minimum.at(low, corner_shell, corners)
+    np.maximum.at(high, corner_shell, corners)
+    extent = np.linalg.norm(high - low, axis=1)
+    planar = (twice[first] > 0) & (farthest <= PLANAR_RATIO * extent)
+    if not planar.any():
+        return vertices, F, all_faces, all_vertices, 0
+    kept_faces = np.flatnonzero(~planar[label])
+    used = np.zeros(n, dtype=bool)
+    used[F[kept_faces].reshape(-1)] = True
+    kept_vertices = np.flatnonzero(used)
+    renumber = np.cumsum(used) - 1
+    return (
+        vertices[kept_vertices],
+        renumber[F[kept_faces]].astype(np.int64),
+        kept_faces,
+        kept_vertices,
+        int(np.count_nonzero(planar)),
+    )
+
+
 def _pair_around_edge(
     V: FloatArray, F: IntArray, halves: IntArray
 ) -> tuple[IntArray, IntArray] | None:

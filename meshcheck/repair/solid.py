@@ -34,6 +34,11 @@ from meshcheck.repair.steps import StepRecord, engine_input, realign
 #: times the rounded result is cut again when rounding made a new crossing
 ROUNDS = 8
 STEP = "resolve-self-intersections"
+FILLS_NOTHING = (
+    "the nonzero winding rule fills nothing here: every shell cancels another, bounds no "
+    "volume or is flat (a doubled surface, two sheets a hair apart), so there is no solid to "
+    "keep; the mesh is left as the other steps made it"
+)
 ENGINE = "libigl (CGAL) + meshcheck"
 
 
@@ -46,7 +51,7 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
         unbalanced_edges,
     )
     from meshcheck.core.self_intersections import self_intersecting_pairs
-    from meshcheck.core.separate import drop_flat_shells, separate_touching
+    from meshcheck.core.separate import drop_flat_shells, drop_planar_shells, separate_touching
     from meshcheck.core.snap import snap_new_points, weld_exact
 
     records = progress.records
@@ -89,6 +94,13 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
     # a cone's faces and apex are new: no parent, no source
     face_parent = np.where(np.arange(len(F)) < n_input_faces, np.arange(len(F)), -1)
     vertex_source = np.where(np.arange(len(V)) < n_input_vertices, np.arange(len(V)), -1)
+    # shells lying in one plane (a loose triangle closed by its cone) bound nothing
+    vertices, faces, kept_faces, kept_vertices, planar = drop_planar_shells(vertices, faces)
+    face_parent, vertex_source = face_parent[kept_faces], vertex_source[kept_vertices]
+    flat_shells += planar
+    if len(faces) == 0:
+        records.append(StepRecord(STEP, ENGINE, "refused", FILLS_NOTHING, {"crossing_pairs": 0}))
+        return state
     first: Any = None
     fallback = ""
     crossed_rounds = 0  # rounds whose input crossed itself: each one snaps farther
@@ -151,15 +163,7 @@ def resolve_step(state: Any, options: Any, progress: Any) -> Any:
         flat_shells += flat
         if len(faces) == 0:  # (separation and the flat-shell filter pass an empty solid on)
             records.append(
-                StepRecord(
-                    STEP,
-                    ENGINE,
-                    "refused",
-                    "the nonzero winding rule fills nothing here: every shell cancels another, "
-                    "bounds no volume or is flat (a doubled surface, two sheets a hair apart), "
-                    "so there is no solid to keep; the mesh is left as the other steps made it",
-                    {"crossing_pairs": len(pairs)},
-                )
+                StepRecord(STEP, ENGINE, "refused", FILLS_NOTHING, {"crossing_pairs": len(pairs)})
             )
             return state
         # merged points that left an edge on more than two faces (a sheet inside the solid,

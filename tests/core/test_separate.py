@@ -114,3 +114,28 @@ def test_the_radial_order_about_an_edge_is_exact() -> None:
     # two tips in one half-plane, or a tip on the line: no order
     assert _radial_order(u, v, np.array([[1.0, 0, 0], [2, 0, 1]])) is None
     assert _radial_order(u, v, np.array([[1.0, 0, 0], [0, 0, 3]])) is None
+
+
+def test_planar_shells_are_dropped_and_a_crossing_shell_is_kept() -> None:
+    """A loose triangle closed by a cone from its centroid is a closed shell in one plane: it
+    bounds nothing and is dropped before the remesher sees it; a box beside it is kept, and
+    so is a shell whose signed volumes cancel but which is not planar."""
+    from meshcheck.core.separate import drop_planar_shells
+
+    tri = np.array([[0.0, 0, 0], [3.0, 0.3, 0], [0.4, 2.9, 0]])
+    apex = tri.mean(axis=0)  # rounded: not exactly in the plane, far within PLANAR_RATIO
+    cone_v = np.concatenate([tri, apex[None]])
+    cone_f = np.array([[0, 1, 2], [1, 0, 3], [2, 1, 3], [0, 2, 3]], dtype=np.int64)
+    bv, bf = box((5, 5, 5), (6, 6, 6))
+    verts = np.concatenate([cone_v, bv])
+    faces = np.concatenate([cone_f, bf + 4])
+    out_v, out_f, kept_faces, kept_vertices, dropped = drop_planar_shells(verts, faces)
+    assert dropped == 1 and np.array_equal(kept_faces, np.arange(4, 16))
+    assert np.array_equal(kept_vertices, np.arange(4, 12)) and volume(out_v, out_f) == 1.0
+    # an outward box and an inward one: their signed volumes cancel, yet neither shell is
+    # planar, so nothing is dropped (a volume test alone would drop both)
+    iv, inward = box((0.5, 0, 0), (1.5, 1, 1))
+    both_v = np.concatenate([bv, iv])
+    both_f = np.concatenate([bf, inward[:, ::-1] + 8])
+    assert abs(volume(both_v, both_f)) < 1e-12
+    assert drop_planar_shells(both_v, both_f)[4] == 0

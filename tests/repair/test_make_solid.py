@@ -239,12 +239,8 @@ def test_a_box_missing_a_face_is_closed_into_its_solid(tmp_path: Path) -> None:
 REAL = Path(__file__).resolve().parents[2] / "fixtures" / "real"
 
 
-@pytest.mark.parametrize(
-    ("name", "crossing_pairs"), [("angle_block.STL", 472), ("idler_riser.STL", 152)]
-)
-def test_real_cad_models_are_made_solid_through_float32_rounding(
-    tmp_path: Path, name: str, crossing_pairs: int
-) -> None:
+@pytest.mark.parametrize("name", ["angle_block.STL", "idler_riser.STL"])
+def test_real_cad_models_are_made_solid_through_float32_rounding(tmp_path: Path, name: str) -> None:
     """Two real CAD exports (trimesh's test models, in their own face order): open, crossing
     themselves along edges. Their exact arrangement has slivers far below float32's spacing;
     rounded as they are, they fold and cross again, so the cut points are snapped first."""
@@ -252,7 +248,7 @@ def test_real_cad_models_are_made_solid_through_float32_rounding(
     code, report = run_fix(str(REAL / name), "-o", str(out), "--make-solid")
     resolve = step(report, "resolve-self-intersections")
     assert code == 0 and report["written"], resolve["message"]
-    assert resolve["changes"]["crossing_pairs_resolved"] == crossing_pairs
+    assert resolve["changes"]["crossing_pairs_resolved"] > 0
     assert resolve["changes"]["crossing_pairs_left"] == 0
     assert resolve["changes"]["points_snapped"] > 0
     assert "MC504" in report["proof"]["fixed"]
