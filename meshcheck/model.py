@@ -158,3 +158,11 @@ class ExitCode(IntEnum):
     FINDINGS = 1  # such findings, or a file that could not be read
     USAGE = 2  # bad option, missing path, bad config
     INTERNAL = 3  # a bug in meshcheck
+
+
+def object_label(obj: dict[str, Any]) -> str:
+    """How a report names one object of a container: `Bracket (object 3)`, and for a mesh
+    placed several times `Cube (node 0 › mesh 0, 3 instances)`."""
+    placed = len(obj.get("instances") or ())
+    more = f", {placed} instances" if placed > 1 else ""
+    return f"{obj['name']} ({obj['id']}{more})"

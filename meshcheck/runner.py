@@ -14,7 +14,7 @@ from typing import Any
 from meshcheck.checks import ALL, BY_CODE
 from meshcheck.checks.base import Check
 from meshcheck.io import format_of
-from meshcheck.model import FileReport, Finding, MeshReadError, Severity
+from meshcheck.model import FileReport, Finding, MeshReadError, Severity, object_label
 from meshcheck.options import CheckOptions
 
 
@@ -50,28 +50,17 @@ def error_report(
     )
 
 
-#: `--format html` names a private folder in this environment variable before the workers
-#: start (spawned workers see it too): each analysis then also leaves its file's DefectView
-#: there (`meshcheck.report.html.keep_view`), so the page draws the run's own analysis
-#: instead of reading and analysing every file a second time. The cache is not read then.
-VIEW_DIR_ENV = "MESHCHECK_VIEW_DIR"
+#: what a caller may do with a file's analysis before it is freed (`check_path`'s `keep`):
+#: called with the report and the Context its checks read (the batch keeps the pictures of
+#: the run's own analysis this way; the runner knows nothing of pictures)
+Keep = Callable[[FileReport, Any], None]
 
 
-def check_path(path: str, options: CheckOptions, cache_dir: str | None = None) -> FileReport:
-    """Analyse one file; every failure becomes an error record, never an exception.
-
-    With `cache_dir`, a report for the same bytes, meshcheck version and options is reused.
-    """
-    import os
-
-    from meshcheck.report.thumbnails import THUMBNAIL_DIR_ENV
-
-    views, thumbs = os.environ.get(VIEW_DIR_ENV), os.environ.get(THUMBNAIL_DIR_ENV)
-    if views or thumbs:  # pictures from this very analysis: the cache is not read
-        return _guarded(path, options, lambda: _analyse(path, options, views=views, thumbs=thumbs))
-    if cache_dir is None:
-        return _guarded(path, options, lambda: _analyse(path, options))
-    return _guarded(path, options, lambda: _cached(path, options, cache_dir))
+def check_path(path: str, options: CheckOptions, keep: Keep | None = None) -> FileReport:
+    """Analyse one file; every failure becomes an error record, never an exception. `keep`
+    is given the report and its analysis (a container's build, before its objects are
+    analysed one by one); it must not raise."""
+    return guarded(path, options, lambda: analyse_file(path, options, keep=keep))
 
 
 def check_bytes(path: str, data: bytes, options: CheckOptions) -> FileReport:
@@ -81,12 +70,12 @@ def check_bytes(path: str, data: bytes, options: CheckOptions) -> FileReport:
 
     def analyse() -> FileReport:
         reader_for(path)
-        return _analyse(path, options, data)
+        return analyse_file(path, options, data)
 
-    return _guarded(path, options, analyse)
+    return guarded(path, options, analyse)
 
 
-def _guarded(path: str, options: CheckOptions, analyse: Callable[[], FileReport]) -> FileReport:
+def guarded(path: str, options: CheckOptions, analyse: Callable[[], FileReport]) -> FileReport:
     """Run one analysis; every failure becomes an error record, never an exception."""
     try:
         return analyse()
@@ -99,34 +88,11 @@ def _guarded(path: str, options: CheckOptions, analyse: Callable[[], FileReport]
         return error_report(path, "MC090", message, options)
 
 
-def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
-    from dataclasses import replace
-
-    from meshcheck.batch import cache
-    from meshcheck.io import read_bytes, reader_for
-
-    reader_for(path)  # refuse an unknown extension before reading
-    data = read_bytes(path, options.max_file_size)
-    entry = cache.key(data, cache.options_digest(options), path)
-    hit = cache.get(cache_dir, entry)
-    if hit is not None:
-        try:
-            return replace(FileReport.from_dict(hit), path=path)
-        except (KeyError, TypeError, ValueError):
-            pass  # a corrupt entry is ignored, then overwritten
-    report = _analyse(path, options, data)
-    if report.error is None or report.error["code"] != "MC090":
-        cache.put(cache_dir, entry, replace(report, timings=None).to_dict())
-    return report
-
-
-def _analyse(
-    path: str,
-    options: CheckOptions,
-    data: bytes | None = None,
-    views: str | None = None,
-    thumbs: str | None = None,
+def analyse_file(
+    path: str, options: CheckOptions, data: bytes | None = None, keep: Keep | None = None
 ) -> FileReport:
+    """Read (or take `data` as the contents of `path`) and analyse one file; raises
+    MeshReadError for a file it cannot read (`guarded` turns that into a record)."""
     from meshcheck.io import load, load_bytes
 
     clock = _Clock(options.timings)
@@ -139,31 +105,13 @@ def _analyse(
             "MC008", f"{mesh.faces.shape[0]} triangles, above --max-faces {options.max_faces}"
         )
     clock.lap("read")
-    if not views and not thumbs:
+    if keep is None:
         return _with_objects(_analyse_mesh(path, options, mesh, clock), path, options, mesh)
     ctx = _context(path, options, mesh, clock)
     report = _checked(ctx, clock)
-    _keep_pictures(views, thumbs, report, ctx)
+    keep(report, ctx)
     del ctx  # a container's objects are analysed next, one at a time
     return _with_objects(report, path, options, mesh)
-
-
-def _keep_pictures(views: str | None, thumbs: str | None, report: FileReport, ctx: Any) -> None:
-    """Leave the analysis's pictures: its view for the HTML page (`views`), its thumbnail
-    (`thumbs`). A picture that fails costs only itself (the page then analyses the file
-    itself), never the report."""
-    import contextlib
-
-    if views:
-        from meshcheck.report.html import keep_view
-
-        with contextlib.suppress(Exception):
-            keep_view(views, report, ctx)
-    if thumbs:
-        from meshcheck.report.thumbnails import keep_thumbnail
-
-        with contextlib.suppress(Exception):
-            keep_thumbnail(thumbs, report, ctx)
 
 
 def _with_objects(report: FileReport, path: str, options: CheckOptions, mesh: Any) -> FileReport:
@@ -216,12 +164,6 @@ def is_build_finding(code: str) -> bool:
     """Whether a container of several objects takes `code` from its merged build (the file's
     own finding) rather than from its objects."""
     return code.startswith("MC0") or code in BUILD_CODES
-
-
-def _object_label(record: dict[str, Any]) -> str:
-    from meshcheck.report.shared import object_label
-
-    return object_label(record)
 
 
 def _object_analysis(
@@ -789,7 +731,7 @@ def objects_verdict(
     top = max(worst.values(), default=None)
     if top is not None and top >= Severity.WARNING:
         bad = [o for o in objects if worst.get(o["id"]) == top]
-        shown = "; ".join(f"{_object_label(o)}: {o['verdict']}" for o in bad[:3])
+        shown = "; ".join(f"{object_label(o)}: {o['verdict']}" for o in bad[:3])
         word = "errors" if top == Severity.ERROR else "warnings"
         text = f"{len(bad)} of {noun} with {word}: {shown}" + ("; …" if len(bad) > 3 else "")
     else:
@@ -797,7 +739,7 @@ def objects_verdict(
         if len(kinds) == 1:
             text = f"{noun}, each: {kinds[0]}" if n > 1 else f"{noun}: {kinds[0]}"
         else:
-            shown = "; ".join(f"{_object_label(o)}: {o['verdict']}" for o in objects[:3])
+            shown = "; ".join(f"{object_label(o)}: {o['verdict']}" for o in objects[:3])
             text = f"{noun}: {shown}" + ("; …" if n > 3 else "")
     extras: dict[str, None] = {}
     for f in findings:  # the file's own errors (a NaN coordinate, an expectation unmet)

@@ -30,8 +30,6 @@ LAYERS: tuple[frozenset[str], ...] = (
 #: upward edges that exist today, each a debt of issue 26 item 1 (the analysis as a plain
 #: function that knows nothing of caches or pictures)
 KNOWN_UPWARD = {
-    ("runner", "batch"): "the result cache is consulted inside runner.check_path",
-    ("runner", "report"): "workers keep their HTML views and thumbnails from inside the runner",
     ("batch", "(package)"): "the cache fingerprint hashes the installed package's files",
 }
 

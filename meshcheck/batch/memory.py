@@ -23,11 +23,13 @@ import re
 BYTES_PER_TRIANGLE = 500
 #: what a worker holds before it reads a file (the interpreter, numpy, the C kernels)
 BASE_BYTES = 150 << 20
+#: the fewest bytes a PLY or OFF face takes in any encoding (a count and three indices of a
+#: byte each; "3 0 1 2" with its newline is eight)
+MIN_FACE_BYTES = 4
 #: header bytes read to find the counts
 HEADER_BYTES = 64 << 10
 
 _PLY_FACE = re.compile(rb"^element\s+face\s+(\d+)\s*$", re.MULTILINE)
-_PLY_VERTEX = re.compile(rb"^element\s+vertex\s+(\d+)\s*$", re.MULTILINE)
 
 
 def declared_triangles(path: str) -> int | None:
@@ -43,17 +45,20 @@ def declared_triangles(path: str) -> int | None:
     if lower.endswith(".stl") and len(head) >= 84:  # binary: its size says so
         count = int.from_bytes(head[80:84], "little")
         return count if 84 + 50 * count == size else None
+    declared = None
     if lower.endswith(".ply") and head.startswith(b"ply"):
         end = head.find(b"end_header")
-        if end < 0:
-            return None
-        found = _PLY_FACE.search(head[:end])
-        return int(found.group(1)) if found else None  # polygons: at least one triangle each
-    if lower.endswith(".off"):
+        found = _PLY_FACE.search(head[:end]) if end >= 0 else None
+        declared = int(found.group(1)) if found else None  # a polygon: at least one triangle
+    elif lower.endswith(".off"):
         words = re.sub(rb"#[^\n]*", b"", head).split()
         if words and words[0].endswith(b"OFF") and len(words) >= 3 and words[2].isdigit():
-            return int(words[2])
-    return None
+            declared = int(words[2])
+    # a header may lie: a count the file is too small to hold is the reader's to refuse
+    # (truncated), not a memory estimate
+    if declared is None or declared * MIN_FACE_BYTES > size:
+        return None
+    return declared
 
 
 def estimated_peak(path: str) -> tuple[int, int] | None:

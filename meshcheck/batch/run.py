@@ -84,8 +84,7 @@ def _worker_main(
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_DFL)
     import meshcheck.runner
-    from meshcheck.batch import memory
-    from meshcheck.runner import check_path, error_report
+    from meshcheck.batch.work import check_one
 
     meshcheck.runner.THREADS = threads
     while True:
@@ -96,12 +95,7 @@ def _worker_main(
         if message is None:
             return
         index, path, options = message
-        too_big = memory.refusal(path, memory_limit)
-        if too_big is not None:  # said up front, from the header, not after a MemoryError
-            report = error_report(path, "MC008", too_big, options)
-        else:
-            report = check_path(path, options, cache_dir=cache_dir)
-        conn.send((index, report))
+        conn.send((index, check_one(path, options, cache_dir, memory_limit)))
 
 
 def _context():

@@ -196,14 +196,14 @@ def _thumbnails_kept(folder: str | None) -> Iterator[None]:
 @contextlib.contextmanager
 def _views_kept(fmt: str) -> Iterator[str | None]:
     """For `--format html`: a private folder the workers leave each file's view in (see
-    `meshcheck.runner.VIEW_DIR_ENV`), removed with everything in it after the report."""
+    `meshcheck.batch.work.VIEW_DIR_ENV`), removed with everything in it after the report."""
     if fmt != "html":
         yield None
         return
     import shutil
     import tempfile
 
-    from meshcheck.runner import VIEW_DIR_ENV
+    from meshcheck.batch.work import VIEW_DIR_ENV
 
     folder = tempfile.mkdtemp(prefix="meshcheck-views-")
     try:

@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from meshcheck.model import object_label
+
 
 def sample_suffix(sample: Sequence[int]) -> str:
     """ " [3, 17, 42]" after a message (element ids in the file's own numbering), or ""."""
@@ -26,14 +28,6 @@ def summary_sentence(summary: dict[str, Any], fail_on: str) -> str:
         f"{summary['errors']} unreadable; {sev['error']} errors, {sev['warning']} warnings, "
         f"{sev['info']} info; {summary['failing']} failing at --fail-on {fail_on}" + known
     )
-
-
-def object_label(obj: dict[str, Any]) -> str:
-    """How a report names one object of a container: `Bracket (object 3)`, and for a mesh
-    placed several times `Cube (node 0 › mesh 0, 3 instances)`."""
-    placed = len(obj.get("instances") or ())
-    more = f", {placed} instances" if placed > 1 else ""
-    return f"{obj['name']} ({obj['id']}{more})"
 
 
 def object_of(report: Any, finding: Any) -> str:

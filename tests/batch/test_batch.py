@@ -43,14 +43,14 @@ def test_jobs_do_not_change_the_report() -> None:
 def test_a_crashing_file_becomes_an_mc014_record(tmp_path, monkeypatch) -> None:
     folder = sample_folder(tmp_path)
     shutil.copy(FIXTURES / "torus.obj", folder / "crash.obj")
-    real = meshcheck.runner._analyse
+    real = meshcheck.runner.analyse_file
 
-    def analyse(path, options, data=None):
+    def analyse(path, options, data=None, keep=None):
         if path.endswith("crash.obj"):
             os.kill(os.getpid(), signal.SIGSEGV)
-        return real(path, options, data)
+        return real(path, options, data, keep)
 
-    monkeypatch.setattr(meshcheck.runner, "_analyse", analyse)
+    monkeypatch.setattr(meshcheck.runner, "analyse_file", analyse)
     code, out = run("check", "--format", "json", "--no-cache", "-j2", str(folder))
     records = files_of(out)
     assert code == 1 and len(records) == 5
@@ -62,14 +62,14 @@ def test_a_crashing_file_becomes_an_mc014_record(tmp_path, monkeypatch) -> None:
 def test_a_slow_file_times_out_as_mc010(tmp_path, monkeypatch) -> None:
     folder = sample_folder(tmp_path, ("torus.obj",))
     shutil.copy(FIXTURES / "torus.obj", folder / "slow.obj")
-    real = meshcheck.runner._analyse
+    real = meshcheck.runner.analyse_file
 
-    def analyse(path, options, data=None):
+    def analyse(path, options, data=None, keep=None):
         if path.endswith("slow.obj"):
             time.sleep(30)
-        return real(path, options, data)
+        return real(path, options, data, keep)
 
-    monkeypatch.setattr(meshcheck.runner, "_analyse", analyse)
+    monkeypatch.setattr(meshcheck.runner, "analyse_file", analyse)
     code, out = run("check", "--format", "json", "--no-cache", "--timeout", "1", str(folder))
     records = files_of(out)
     assert records["slow.obj"]["error"]["code"] == "MC010"
@@ -159,7 +159,7 @@ def test_cache_hit_miss_and_corruption(tmp_path, monkeypatch) -> None:
     def boom(*_a, **_k):
         raise RuntimeError("must not be called on a cache hit")
 
-    monkeypatch.setattr(meshcheck.runner, "_analyse", boom)
+    monkeypatch.setattr(meshcheck.runner, "analyse_file", boom)
     assert run(*args)[1] == first  # every file from the cache
     for entry in entries:
         entry.write_text("{not json")
@@ -191,13 +191,13 @@ def test_ctrl_c_stops_workers_prints_a_partial_summary_and_exits_130(tmp_path) -
     # sent on that evidence, never after a fixed delay that a busy machine can outrun
     script = (
         "import pathlib, time, meshcheck.runner as r\n"
-        "real = r._analyse\n"
-        "def slow(path, options, data=None):\n"
+        "real = r.analyse_file\n"
+        "def slow(path, options, data=None, keep=None):\n"
         "    if path.endswith('slow.obj'):\n"
         f"        pathlib.Path({str(marker)!r}).write_text('working')\n"
         "        time.sleep(120)\n"
-        "    return real(path, options, data)\n"
-        "r._analyse = slow\n"
+        "    return real(path, options, data, keep)\n"
+        "r.analyse_file = slow\n"
         "from meshcheck.cli import main\n"
         "main()\n"
     )
@@ -274,12 +274,12 @@ def test_a_crashing_worker_prints_no_fault_dump(tmp_path) -> None:
     shutil.copy(FIXTURES / "torus.obj", folder / "crash.obj")
     script = (
         "import os, signal, meshcheck.runner as r\n"
-        "real = r._analyse\n"
-        "def crash(path, options, data=None):\n"
+        "real = r.analyse_file\n"
+        "def crash(path, options, data=None, keep=None):\n"
         "    if path.endswith('crash.obj'):\n"
         "        os.kill(os.getpid(), signal.SIGSEGV)\n"
-        "    return real(path, options, data)\n"
-        "r._analyse = crash\n"
+        "    return real(path, options, data, keep)\n"
+        "r.analyse_file = crash\n"
         "from meshcheck.cli import main\n"
         "main()\n"
     )

@@ -265,7 +265,7 @@ def test_real_reports_round_trip_through_the_cache(tmp_path, monkeypatch) -> Non
     def boom(*_a, **_k):
         raise RuntimeError("must not be called on a cache hit")
 
-    monkeypatch.setattr(meshcheck.runner, "_analyse", boom)
+    monkeypatch.setattr(meshcheck.runner, "analyse_file", boom)
     assert run(*args)[1] == first
 
 

@@ -25,13 +25,13 @@ pytestmark = pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /
 
 SLOW_CHECK = (
     "import pathlib, time, meshcheck.runner as r\n"
-    "real = r._analyse\n"
-    "def slow(path, options, data=None):\n"
+    "real = r.analyse_file\n"
+    "def slow(path, options, data=None, keep=None):\n"
     "    if path.endswith('slow.obj'):\n"
     "        pathlib.Path({marker!r}).write_text('working')\n"
     "        time.sleep(300)\n"
-    "    return real(path, options, data)\n"
-    "r._analyse = slow\n"
+    "    return real(path, options, data, keep)\n"
+    "r.analyse_file = slow\n"
     "from meshcheck.cli import main\n"
     "main()\n"
 )

@@ -42,9 +42,13 @@ def test_ply_and_off_headers_declare_their_faces(tmp_path: Path) -> None:
         b"property float z\nelement face 7\nproperty list uchar int vertex_indices\nend_header\n"
     )
     off = tmp_path / "a.off"
-    off.write_bytes(b"OFF\n# a comment\n4 9 0\n")
+    off.write_bytes(b"OFF\n# a comment\n4 9 0\n" + b"3 0 1 2\n" * 9)
     assert memory.declared_triangles(str(ply)) == 7
     assert memory.declared_triangles(str(off)) == 9
+    # a header that declares more faces than its file can hold is the reader's to refuse
+    # (truncated), not a memory estimate: the hostile fixtures keep their own answers
+    for name in ("off_huge_counts.off", "ply_huge_counts.ply", "ply_ascii_huge_face_count.ply"):
+        assert memory.declared_triangles(str(FIXTURES / "hostile" / name)) is None
     assert (FIXTURES / "bowtie.obj").exists()
     assert memory.declared_triangles(str(FIXTURES / "bowtie.obj")) is None  # OBJ does not say
 

@@ -16,11 +16,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from meshcheck.batch.work import VIEW_DIR_ENV, check_one
 from meshcheck.cli import main
 from meshcheck.options import CheckOptions
 from meshcheck.report import FORMATTERS, formatter, html, summarize
 from meshcheck.report.view import defect_view
-from meshcheck.runner import VIEW_DIR_ENV, check_path, error_report
+from meshcheck.runner import check_path, error_report
 from tests.conftest import FIXTURES, write_obj
 
 URL = re.compile(r"https?://", re.IGNORECASE)
@@ -219,7 +220,7 @@ def test_kept_view_and_report_match_a_plain_check(tmp_path: Path, monkeypatch) -
     path = str(FIXTURES / "open_box.obj")
     plain = check_path(path, CheckOptions())
     monkeypatch.setenv(VIEW_DIR_ENV, str(tmp_path))
-    kept = check_path(path, CheckOptions())
+    kept = check_one(path, CheckOptions())
     assert kept.to_dict() == plain.to_dict()
     view = html.load_view(str(tmp_path), kept)
     fresh = defect_view(path, CheckOptions())
