@@ -155,9 +155,10 @@ def _with_objects(report: FileReport, path: str, options: CheckOptions, mesh: An
 
 
 #: codes the merged build answers for the whole file in a container of several objects: what
-#: the reader found (0xx), the expectations the user states for the file (genus, components)
-#: and its scale (the unit is the file's); MC404 and every other check is the objects'
-BUILD_CODES = frozenset({"MC203", "MC405", "MC503", "MC506"})
+#: the reader found (0xx), the expectations the user states for the file (genus, components),
+#: its scale (the unit is the file's) and the build volume (the whole plate must fit the
+#: printer); MC404 and every other check is the objects'
+BUILD_CODES = frozenset({"MC203", "MC405", "MC503", "MC506", "MC603"})
 
 
 def is_build_finding(code: str) -> bool:

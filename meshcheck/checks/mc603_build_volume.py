@@ -5,7 +5,9 @@ What it detects:
     (`--build-volume XxYxZ` in mm, or `--printer`'s). The message says whether it would fit
     in another orientation (the principal axes, and turns about each axis in 1° steps: a long
     bar laid diagonally), or that no orientation can fit (the part is longer than the
-    volume's diagonal). Runs on any part with print readiness on.
+    volume's diagonal). Runs on any part with print readiness on; a 3MF or glTF file of
+    several objects is judged as its whole plate (the build as placed), not object by
+    object.
 
 Why it matters:
     A slicer refuses or clips a part larger than its bed, and a print farm finds out when the

@@ -15,6 +15,7 @@ from click.testing import CliRunner
 
 import meshcheck
 from meshcheck.cli import main
+from meshcheck.core.printability import THICKNESS_REACH
 from meshcheck.core.stats import PRINT_STATS
 from meshcheck.printers import PROFILES, profile_for
 from tests.conftest import FIXTURES
@@ -238,3 +239,22 @@ def test_explicit_values_replace_a_profiles_own() -> None:
     assert custom is not None and (custom.name, custom.max_overhang) == ("custom", None)
     mine = profile_for("sls", max_overhang=60.0)
     assert mine is not None and (mine.min_wall, mine.max_overhang) == (0.7, 60.0)
+
+
+def test_a_3mf_plate_is_judged_whole_for_the_build_volume(tmp_path: Path) -> None:
+    """Two 10 mm cubes 290 mm apart: each fits a 250 × 210 × 220 mm volume, the plate (300 mm
+    across) does not — MC603 is the build's, once, for the file; each object still gets its
+    own thickness and overhang judgement in its build placement."""
+    from tests.io.test_objects_decide import cubes_3mf
+
+    path = cubes_3mf(tmp_path / "plate.3mf", [(0, 0, 0), (290, 0, 0)])
+    report = meshcheck.check_file(path, printer="fdm-0.4")
+    found = [(f.code, f.object) for f in report.findings if f.code.startswith("MC6")]
+    assert found == [("MC603", None)]
+    assert report.stats["build_volume_fit"] is False
+    assert [o["stats"]["build_volume_fit"] for o in report.objects] == [True, True]
+    # a 10 mm wall is measured up to 4 × fdm-0.4's 0.8 mm minimum, and reads that bound
+    reach = THICKNESS_REACH * PROFILES["fdm-0.4"].min_wall  # type: ignore[operator]
+    assert [o["stats"]["min_wall_thickness"] for o in report.objects] == [reach, reach]
+    apart = cubes_3mf(tmp_path / "near.3mf", [(0, 0, 0), (200, 0, 0)])
+    assert "MC603" not in codes(meshcheck.check_file(apart, printer="fdm-0.4"))
