@@ -138,20 +138,7 @@ def drop_flat_shells(
     area = np.bincount(label, np.linalg.norm(cross, axis=1) / 2, shells)
     volume = np.bincount(label, np.einsum("ij,ij->i", a, np.cross(b, c)) / 6, shells)
     flat = (np.abs(volume) <= FLAT_RATIO * area**1.5) | (2 * np.abs(volume) <= thickness * area)
-    if not flat.any():
-        return vertices, F, all_faces, all_vertices, 0
-    kept_faces = np.flatnonzero(~flat[label])
-    used = np.zeros(n, dtype=bool)
-    used[F[kept_faces].reshape(-1)] = True
-    kept_vertices = np.flatnonzero(used)
-    renumber = np.cumsum(used) - 1
-    return (
-        vertices[kept_vertices],
-        renumber[F[kept_faces]].astype(np.int64),
-        kept_faces,
-        kept_vertices,
-        int(np.count_nonzero(flat)),
-    )
+    return _without_shells(vertices, F, label, flat)
 
 
 #: a shell is planar when no vertex is farther from the plane of its largest face than this
@@ -197,9 +184,18 @@ def drop_planar_shells(
     np.maximum.at(high, corner_shell, corners)
     extent = np.linalg.norm(high - low, axis=1)
     planar = (twice[first] > 0) & (farthest <= PLANAR_RATIO * extent)
-    if not planar.any():
-        return vertices, F, all_faces, all_vertices, 0
-    kept_faces = np.flatnonzero(~planar[label])
+    return _without_shells(vertices, F, label, planar)
+
+
+def _without_shells(
+    vertices: FloatArray, F: IntArray, label: IntArray, drop: np.ndarray
+) -> tuple[FloatArray, IntArray, IntArray, IntArray, int]:
+    """The surface without the shells `drop` marks (`label`: each face's shell), as the
+    drop functions return it; the input itself when nothing is dropped."""
+    n = len(vertices)
+    if not drop.any():
+        return vertices, F, np.arange(len(F), dtype=np.int64), np.arange(n, dtype=np.int64), 0
+    kept_faces = np.flatnonzero(~drop[label])
     used = np.zeros(n, dtype=bool)
     used[F[kept_faces].reshape(-1)] = True
     kept_vertices = np.flatnonzero(used)
@@ -209,7 +205,7 @@ def drop_planar_shells(
         renumber[F[kept_faces]].astype(np.int64),
         kept_faces,
         kept_vertices,
-        int(np.count_nonzero(planar)),
+        int(np.count_nonzero(drop)),
     )
 
 
