@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Build the C kernels with AddressSanitizer and UBSan into a temporary folder and run, against
 # that build, the fixture checks (C path forced) and the hostile-argument tests
-# (tests/core/test_kernel_hostile.py) plus the tests comparing the C path with numpy.
+# (tests/core/test_kernel_hostile.py) plus the tests comparing the C path with numpy (the
+# crossing test's and print readiness's hierarchy search among them).
 #
 # The working tree's own build is never touched: the sanitized .so sits in a copy of the
 # meshcheck package that PYTHONPATH puts first. Any sanitizer report fails the run.
@@ -62,9 +63,9 @@ case "$built" in
     ;;
 esac
 
-echo "sanitize: meshcheck check fixtures/ (C kernels forced)"
+echo "sanitize: meshcheck check --printer resin fixtures/ (C kernels forced)"
 set +e
-"$python" -m meshcheck check --no-cache --format json "$root/fixtures" >"$work/check.json" 2>"$work/check.err"
+"$python" -m meshcheck check --no-cache --format json --printer resin "$root/fixtures" >"$work/check.json" 2>"$work/check.err"
 status=$?
 set -e
 # exit codes 0-2 are verdicts on the files; anything else (a signal, a sanitizer abort) is not
@@ -81,6 +82,6 @@ echo "sanitize: pytest (hostile arguments, C against numpy)"
 # of shadow address space, which no address-space limit admits).
 "$python" -m pytest -q -p no:cacheprovider --rootdir "$root" -c "$root/pyproject.toml" \
     "$root/tests/core/test_kernel_hostile.py" "$root/tests/core/test_kernels.py" \
-    "$root/tests/core/test_self_intersections.py" \
+    "$root/tests/core/test_self_intersections.py" "$root/tests/core/test_printability.py" \
     -k "not test_a_big_file_under_a_memory_limit_fails_cleanly"
 echo "sanitize: clean"

@@ -2525,6 +2525,237 @@ done:
     return result;
 }
 
+
+/* ------------------------------------------------------------------------------ bvh_frontier */
+
+/* The (query, face) pairs found so far, written straight into two bytearrays that grow by a
+ * quarter at a time (no copy of the answer is ever held beside it); `cap` pairs fit, `n` are
+ * written. */
+typedef struct {
+    PyObject *q, *f;
+    Py_ssize_t n, cap;
+} pair_list;
+
+/* Room for one more pair: grows both bytearrays, which needs the GIL (the caller holds it);
+ * 0 on success, -1 with an exception set. */
+static int
+pairs_grow(pair_list *p)
+{
+    /* a quarter more each time: the final shrink keeps a bytearray's allocation when it
+     * loses less than half of it, so doubling could leave the answer held twice */
+    Py_ssize_t cap = p->cap ? p->cap + p->cap / 4 + 1024 : 1024;
+    if (PyByteArray_Resize(p->q, cap * (Py_ssize_t)sizeof(int64_t)) < 0 ||
+        PyByteArray_Resize(p->f, cap * (Py_ssize_t)sizeof(int64_t)) < 0) {
+        return -1;
+    }
+    p->cap = cap;
+    return 0;
+}
+
+/* bvh_frontier(packed f64 (N,14), starts i64 (L+1), leaf_faces i64 (leaves, leaf), centre f64
+ * (F,3), unit f64 (F,3), radius f64 (F), C f64 (Q,3), limit2 f64 (Q), tighten, disk_only,
+ * disk_levels) -> (query, face) int64 bytes: printability._Hierarchy._frontier for every
+ * query, one query at a time (the numpy search is per query too, only vectorised), so the
+ * pairs are the same and in the same order: by query, then leaf, then slot. Level k of the
+ * hierarchy is packed[starts[k]:starts[k+1]] (k = 0: the leaves, 2^d nodes at depth d; node j
+ * of level k+1 has children 2j, 2j+1 of level k); a row is box lo, hi, disk centre, axis,
+ * half-thickness, radius. */
+static PyObject *
+bvh_frontier(PyObject *self, PyObject *args)
+{
+    Py_buffer pk, st, lf, ce, un, ra, cq, li;
+    int tighten, disk_only, disk_levels;
+    PyObject *result = NULL;
+    Py_ssize_t n_nodes, n_starts, n_leaf_rows, n_faces, n_unit, n_radius, n_q, n_limit;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*iii", &pk, &st, &lf, &ce, &un, &ra, &cq, &li,
+                          &tighten, &disk_only, &disk_levels)) {
+        return NULL;
+    }
+    const int leaf = 4;
+    if (typed(&pk, "packed", K_FLOAT, 8, 14) < 0 || typed(&st, "starts", K_INT, 8, 0) < 0 ||
+        typed(&lf, "leaf_faces", K_INT, 8, leaf) < 0 || typed(&ce, "centre", K_FLOAT, 8, 3) < 0 ||
+        typed(&un, "unit", K_FLOAT, 8, 3) < 0 || typed(&ra, "radius", K_FLOAT, 8, 0) < 0 ||
+        typed(&cq, "C", K_FLOAT, 8, 3) < 0 || typed(&li, "limit2", K_FLOAT, 8, 0) < 0 ||
+        check_len(&pk, 8, 14, &n_nodes, "packed") < 0 ||
+        check_len(&st, 8, 1, &n_starts, "starts") < 0 ||
+        check_len(&lf, 8, leaf, &n_leaf_rows, "leaf_faces") < 0 ||
+        check_len(&ce, 8, 3, &n_faces, "centre") < 0 || check_len(&un, 8, 3, &n_unit, "unit") < 0 ||
+        check_len(&ra, 8, 1, &n_radius, "radius") < 0 || check_len(&cq, 8, 3, &n_q, "C") < 0 ||
+        check_len(&li, 8, 1, &n_limit, "limit2") < 0) {
+        goto done;
+    }
+    const int64_t *starts = (const int64_t *)st.buf;
+    Py_ssize_t levels = n_starts - 1;
+    if (levels < 1 || n_unit != n_faces || n_radius != n_faces || n_limit != n_q) {
+        PyErr_SetString(PyExc_ValueError, "bvh_frontier: inconsistent sizes");
+        goto done;
+    }
+    /* the levels halve from the leaves up, and the leaves are the leaf rows */
+    if (starts[0] != 0 || starts[levels] != n_nodes || starts[1] - starts[0] != n_leaf_rows) {
+        PyErr_SetString(PyExc_ValueError, "bvh_frontier: starts do not cover packed");
+        goto done;
+    }
+    for (Py_ssize_t k = 0; k < levels; k++) {
+        int64_t count = starts[k + 1] - starts[k];
+        if (count < 1 || (k + 1 < levels && starts[k + 2] - starts[k + 1] != (count + 1) / 2) ||
+            (k > 0 && count * 2 < starts[k] - starts[k - 1])) {
+            PyErr_SetString(PyExc_ValueError, "bvh_frontier: levels are not a binary tree");
+            goto done;
+        }
+    }
+    if (!ids_in_range((const int64_t *)lf.buf, n_leaf_rows * leaf, n_faces)) {
+        result = out_of_range("leaf_faces");
+        goto done;
+    }
+    const double *P = (const double *)pk.buf, *cen = (const double *)ce.buf;
+    const double *uni = (const double *)un.buf, *rad = (const double *)ra.buf;
+    const double *Cq = (const double *)cq.buf, *lim = (const double *)li.buf;
+    const int64_t *leaves = (const int64_t *)lf.buf;
+    int64_t widest = 0;
+    for (Py_ssize_t k = 0; k < levels; k++) {
+        int64_t count = starts[k + 1] - starts[k];
+        widest = count > widest ? count : widest;
+    }
+    int64_t *front = (int64_t *)malloc((size_t)(2 * widest + 2) * sizeof(int64_t));
+    int64_t *next = (int64_t *)malloc((size_t)(2 * widest + 2) * sizeof(int64_t));
+    double *near_of = (double *)malloc((size_t)(2 * widest + 2) * sizeof(double));
+    pair_list out = {PyByteArray_FromStringAndSize(NULL, 0), PyByteArray_FromStringAndSize(NULL, 0),
+                     0, 0};
+    int failed = front == NULL || next == NULL || near_of == NULL || out.q == NULL ||
+                 out.f == NULL;
+    int64_t *out_q = NULL, *out_f = NULL;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t q = 0; q < n_q && !failed; q++) {
+        const double *c = Cq + 3 * q;
+        double bound = lim[q];
+        Py_ssize_t top = levels - 1;
+        int64_t n_front = starts[top + 1] - starts[top];
+        for (int64_t j = 0; j < n_front; j++) {
+            front[j] = j;
+        }
+        for (Py_ssize_t depth = top; depth >= 0 && n_front > 0; depth--) {
+            const double *level = P + 14 * starts[depth];
+            int64_t kept = 0;
+            double far_min = INFINITY;
+            for (int64_t i = 0; i < n_front; i++) {
+                const double *g = level + 14 * front[i];
+                double near2 = 0.0;
+                if (depth >= disk_only) {
+                    double s = 0.0;
+                    for (int k = 0; k < 3; k++) {
+                        double d = fmax(g[k] - c[k], 0.0) + fmax(c[k] - g[3 + k], 0.0);
+                        s += d * d;
+                    }
+                    near2 = s;
+                }
+                if (depth <= disk_levels) {
+                    double r0 = c[0] - g[6], r1 = c[1] - g[7], r2 = c[2] - g[8];
+                    double axial = r0 * g[9] + r1 * g[10] + r2 * g[11];
+                    double side = (r0 * r0 + r1 * r1 + r2 * r2) - axial * axial;
+                    double gap_a = fmax(fabs(axial) - g[12], 0.0);
+                    double gap_l = fmax(sqrt(fmax(side, 0.0)) - g[13], 0.0);
+                    near2 = fmax(near2, gap_a * gap_a + gap_l * gap_l);
+                }
+                if (near2 <= bound) {
+                    if (tighten) {
+                        double s = 0.0;
+                        for (int k = 0; k < 3; k++) {
+                            double d = fmax(fabs(c[k] - g[k]), fabs(c[k] - g[3 + k]));
+                            s += d * d;
+                        }
+                        far_min = s < far_min ? s : far_min;
+                    }
+                    near_of[kept] = near2;
+                    front[kept++] = front[i];
+                }
+            }
+            if (tighten && kept > 0) {
+                bound = far_min < bound ? far_min : bound;
+                int64_t again = 0;
+                for (int64_t i = 0; i < kept; i++) {
+                    if (near_of[i] <= bound) {
+                        front[again++] = front[i];
+                    }
+                }
+                kept = again;
+            }
+            if (depth > 0) {
+                int64_t below = starts[depth] - starts[depth - 1];
+                int64_t m = 0;
+                for (int64_t i = 0; i < kept; i++) {
+                    for (int64_t b = 0; b < 2; b++) {
+                        int64_t child = 2 * front[i] + b;
+                        if (child < below) {
+                            next[m++] = child;
+                        }
+                    }
+                }
+                int64_t *swap = front;
+                front = next;
+                next = swap;
+                n_front = m;
+            }
+            else {
+                n_front = kept;
+            }
+        }
+        /* the leaves' faces, each tested as a disk of zero thickness about its centroid */
+        for (int64_t i = 0; i < n_front && !failed; i++) {
+            for (int s = 0; s < leaf; s++) {
+                int64_t f = leaves[leaf * front[i] + s];
+                double r0 = c[0] - cen[3 * f], r1 = c[1] - cen[3 * f + 1], r2 = c[2] - cen[3 * f + 2];
+                double axial = r0 * uni[3 * f] + r1 * uni[3 * f + 1] + r2 * uni[3 * f + 2];
+                double lateral =
+                    sqrt(fmax((r0 * r0 + r1 * r1 + r2 * r2) - axial * axial, 0.0));
+                double beside = fmax(lateral - rad[f], 0.0);
+                if (axial * axial + beside * beside <= bound * (1.0 + 1e-9)) {
+                    if (out.n == out.cap) {
+                        Py_BLOCK_THREADS
+                        failed = pairs_grow(&out) < 0;
+                        out_q = (int64_t *)PyByteArray_AS_STRING(out.q);
+                        out_f = (int64_t *)PyByteArray_AS_STRING(out.f);
+                        Py_UNBLOCK_THREADS
+                        if (failed) {
+                            break;
+                        }
+                    }
+                    out_q[out.n] = (int64_t)q;
+                    out_f[out.n] = f;
+                    out.n++;
+                }
+            }
+        }
+    }
+    Py_END_ALLOW_THREADS
+    free(front);
+    free(next);
+    free(near_of);
+    /* the bytearrays cut to what was written (a shrink: no copy held beside them) */
+    if (!failed && (PyByteArray_Resize(out.q, out.n * (Py_ssize_t)sizeof(int64_t)) < 0 ||
+                    PyByteArray_Resize(out.f, out.n * (Py_ssize_t)sizeof(int64_t)) < 0)) {
+        failed = 1;
+    }
+    if (failed) {
+        Py_XDECREF(out.q);
+        Py_XDECREF(out.f);
+        if (!PyErr_Occurred()) {
+            PyErr_NoMemory();
+        }
+        goto done;
+    }
+    result = Py_BuildValue("NN", out.q, out.f);
+done:
+    PyBuffer_Release(&pk);
+    PyBuffer_Release(&st);
+    PyBuffer_Release(&lf);
+    PyBuffer_Release(&ce);
+    PyBuffer_Release(&un);
+    PyBuffer_Release(&ra);
+    PyBuffer_Release(&cq);
+    PyBuffer_Release(&li);
+    return result;
+}
+
 /* ------------------------------------------------------------------------------ module */
 
 static PyMethodDef methods[] = {
@@ -2564,6 +2795,9 @@ static PyMethodDef methods[] = {
      "level_pairs(starts, face, corner, native, box, grp (or empty: the face ids), idx, Vt,"
      " axis, orient, b0, b1) ->"
      " (hits, undecided) int64 bytes (corners and plane terms from Vt[idx] per pair)"},
+    {"bvh_frontier", bvh_frontier, METH_VARARGS,
+     "bvh_frontier(packed, starts, leaf_faces, centre, unit, radius, C, limit2, tighten,"
+     " disk_only, disk_levels) -> (query, face) int64 bytes (printability's hierarchy search)"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -467,6 +467,9 @@ class _Hierarchy:
                 self.levels.append((lo, hi, frame, np.full((begin.size, 2), np.inf)))
         del self._proj, self._area_normal
         self.packed = [np.concatenate([lo, hi, f, z], axis=1) for lo, hi, f, z in self.levels]
+        # the same levels in one array for the C search (`_ckernels.bvh_frontier`)
+        self._flat = np.ascontiguousarray(np.concatenate(self.packed))
+        self._starts = np.r_[0, np.cumsum([p.shape[0] for p in self.packed])].astype(np.int64)
 
     def _disks(self, begin: IntArray) -> tuple[FloatArray, FloatArray]:
         """Per node of a depth (the faces from each `begin` to the next, in space order): a
@@ -531,13 +534,32 @@ class _Hierarchy:
         q[qi[first]], d2[qi[first]] = x[first], dist[first]
         return q, d2
 
+    def _compiled_frontier(
+        self, search: object, C: FloatArray, limit2: FloatArray, tighten: bool
+    ) -> tuple[IntArray, IntArray]:
+        """`_frontier`'s pairs from the C search (one thread: the pairs of a batch can run
+        to tens of millions, and two halves joined would hold them twice)."""
+        raw_q, raw_f = search(  # type: ignore[operator]
+            self._flat, self._starts, np.ascontiguousarray(self.leaf_faces, dtype=np.int64),
+            self.centre, self.unit, self.radius, np.ascontiguousarray(C, dtype=np.float64),
+            np.ascontiguousarray(limit2, dtype=np.float64), int(tighten), _DISK_ONLY,
+            _DISK_LEVELS,
+        )  # fmt: skip
+        return np.frombuffer(raw_q, dtype=np.int64), np.frombuffer(raw_f, dtype=np.int64)
+
     def _frontier(
         self, C: FloatArray, limit2: FloatArray, tighten: bool
     ) -> tuple[IntArray, IntArray, FloatArray]:
         """Breadth-first search: the (query, face) pairs, sorted by query, that may hold a
         point closer than √limit2 — and with `tighten`, closer than the nearest point: the
         bound drops to the farthest corner of any box on the frontier (every box holds a
-        face, all of it that close)."""
+        face, all of it that close). The C kernel (`_ckernels.bvh_frontier`) runs the same
+        search query by query and gives the same pairs in the same order; this numpy search
+        is its reference (and the path where no compiler was available)."""
+        compiled = _compiled_frontier()
+        if compiled is not None:
+            qi, faces = self._compiled_frontier(compiled, C, limit2, tighten)
+            return qi, faces, limit2
         nq = C.shape[0]
         bound = limit2.copy()  # squared upper bound of each query's answer
         top = self.levels[-1][0].shape[0]
@@ -587,6 +609,18 @@ class _Hierarchy:
         beside = np.maximum(lateral - self.radius[faces], 0.0)
         keep = axial * axial + beside * beside <= bound[qi] * (1.0 + 1e-9)
         return qi[keep], faces[keep], bound
+
+
+def _compiled_frontier():  # type: ignore[no-untyped-def]
+    """The C hierarchy search, or None on the numpy path (MESHCHECK_KERNELS=numpy, or no C
+    build)."""
+    from meshcheck.core import kernels
+
+    if not kernels.wanted(kernels.MIN_ELEMENTS_C):
+        return None
+    import importlib
+
+    return importlib.import_module("meshcheck.core._ckernels").bvh_frontier
 
 
 def _first_minimum(group: IntArray, value: FloatArray) -> IntArray:

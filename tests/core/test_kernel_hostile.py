@@ -72,6 +72,17 @@ def pairs_args(**kw):
     a.update(kw)
     return tuple(a[k] for k in ("starts", "face", "corner", "native", "box", "grp", "idx", "Vt",
                                 "axis", "orient", "b0", "b1"))
+
+def frontier_args(**kw):
+    # a hierarchy of two leaves under one root over one face at the origin (boxes and disks
+    # of zero size there), one query at distance 1 with room for it
+    a = dict(packed=np.zeros((3, 14)), starts=I(0, 2, 3), leaves=np.zeros((2, 4), np.int64),
+             centre=np.zeros((1, 3)), unit=np.array([[0.0, 0.0, 1.0]]), radius=np.zeros(1),
+             C=np.array([[0.0, 0.0, 1.0]]), limit2=np.array([4.0]), tighten=0, disk_only=0,
+             disk_levels=8)
+    a.update(kw)
+    return tuple(a[k] for k in ("packed", "starts", "leaves", "centre", "unit", "radius", "C",
+                                "limit2", "tighten", "disk_only", "disk_levels"))
 """
 
 # kernel -> [(what is wrong, the call, the outcome: an exception's name or OK)]. OK cases check
@@ -393,6 +404,68 @@ CASES: dict[str, list[tuple[str, str, str]]] = {
             "ValueError",
         ),
         ("cnt int64", "dense(cnt=np.zeros(64, np.int64))", "TypeError"),
+    ],
+    "bvh_frontier": [
+        (
+            "valid: both leaves hold the face",
+            "q, f = c.bvh_frontier(*frontier_args()); "
+            "assert (np.frombuffer(q, np.int64).tolist(), np.frombuffer(f, np.int64).tolist())"
+            " == ([0] * 8, [0] * 8)",
+            "OK",
+        ),
+        (
+            "valid: too far for the limit",
+            "q, f = c.bvh_frontier(*frontier_args(limit2=np.array([0.5]))); assert len(q) == 0",
+            "OK",
+        ),
+        ("no arguments", "c.bvh_frontier()", "TypeError"),
+        (
+            "packed float32",
+            "c.bvh_frontier(*frontier_args(packed=np.zeros((3, 14), np.float32)))",
+            "TypeError",
+        ),
+        (
+            "packed (n, 13)",
+            "c.bvh_frontier(*frontier_args(packed=np.zeros((3, 13))))",
+            "ValueError",
+        ),
+        ("starts short of packed", "c.bvh_frontier(*frontier_args(starts=I(0, 2)))", "ValueError"),
+        ("starts past packed", "c.bvh_frontier(*frontier_args(starts=I(0, 2, 4)))", "ValueError"),
+        (
+            "levels not halving",
+            "c.bvh_frontier(*frontier_args(packed=np.zeros((4, 14)), starts=I(0, 2, 4)))",
+            "ValueError",
+        ),
+        (
+            "leaves not the first level",
+            "c.bvh_frontier(*frontier_args(leaves=np.zeros((1, 4), np.int64)))",
+            "ValueError",
+        ),
+        (
+            "leaf face past the faces",
+            "c.bvh_frontier(*frontier_args(leaves=np.ones((2, 4), np.int64)))",
+            "ValueError",
+        ),
+        (
+            "negative leaf face",
+            "c.bvh_frontier(*frontier_args(leaves=-np.ones((2, 4), np.int64)))",
+            "ValueError",
+        ),
+        (
+            "unit per face missing",
+            "c.bvh_frontier(*frontier_args(unit=np.zeros((0, 3))))",
+            "ValueError",
+        ),
+        (
+            "a limit per query missing",
+            "c.bvh_frontier(*frontier_args(limit2=np.zeros(2)))",
+            "ValueError",
+        ),
+        (
+            "queries strided",
+            "c.bvh_frontier(*frontier_args(C=np.zeros((4, 3))[::2], limit2=np.ones(2)))",
+            "ValueError",
+        ),
     ],
     "si_level_pairs": [
         (

@@ -304,3 +304,80 @@ def test_a_300_mm_bar_wider_than_the_diagonal_allows_fits_nowhere() -> None:
     V, _ = box([0, 0, 0], [300, 150, 150])  # diameter 367.4 mm < 393.7 mm
     fit = pr.build_volume_fit(V, VOLUME)
     assert not fit.fits_as_is and not fit.impossible
+
+
+# --------------------------------------------------------------------------------------------
+# the C hierarchy search against its numpy reference
+
+
+def _c_search():
+    from meshcheck.core import kernels
+
+    if not kernels.c_available():
+        pytest.skip("the C kernels are not installed")
+    from meshcheck.core import _ckernels
+
+    return _ckernels.bvh_frontier
+
+
+@pytest.mark.parametrize("tighten", [False, True])
+def test_the_c_search_gives_the_numpy_searchs_pairs_in_its_order(monkeypatch, tighten) -> None:
+    """`_frontier` through the C kernel and through numpy: the same (query, face) pairs, in
+    the same order, on a bumpy hollow sphere with queries inside, outside and on it."""
+    _c_search()
+    rng = np.random.default_rng(27)
+    V, F = hollow_sphere(4000, 20.0, 17.0)
+    V = V * (1 + rng.uniform(-0.02, 0.02, (V.shape[0], 1)))
+    tree = pr._Hierarchy(V, F)
+    C = rng.uniform(-25, 25, (6000, 3))
+    limit2 = rng.uniform(0.0, 40.0, 6000) ** 2
+    monkeypatch.setenv("MESHCHECK_KERNELS", "numpy")
+    q_np, f_np, _ = tree._frontier(C, limit2, tighten)
+    monkeypatch.setenv("MESHCHECK_KERNELS", "auto")
+    q_c, f_c, _ = tree._frontier(C, limit2, tighten)
+    assert len(q_np) > 10_000  # the search found a lot to compare
+    assert np.array_equal(q_np, q_c) and np.array_equal(f_np, f_c)
+
+
+def test_wall_thickness_is_the_same_on_both_paths(monkeypatch) -> None:
+    _c_search()
+    rng = np.random.default_rng(5)
+    V, F = hollow_sphere(3000, 20.0, 17.0)
+    V = V * (1 + rng.uniform(-0.01, 0.01, (V.shape[0], 1)))  # bumpy: no two balls alike
+    compiled = pr.wall_thickness(V, F, limit=8.0)
+    monkeypatch.setenv("MESHCHECK_KERNELS", "numpy")
+    reference = pr.wall_thickness(V, F, limit=8.0)
+    assert np.isfinite(reference).all() and reference.min() < 3.0
+    assert np.array_equal(compiled, reference)  # bit for bit: the same search
+
+
+def test_the_c_search_refuses_bad_arguments() -> None:
+    """Shapes, element types and indices are checked at the boundary: a TypeError or
+    ValueError, never a read out of bounds."""
+    search = _c_search()
+    V, F = box((0, 0, 0), (1, 1, 1))
+    tree = pr._Hierarchy(V, F)
+    leaves = np.ascontiguousarray(tree.leaf_faces, dtype=np.int64)
+    C = np.zeros((2, 3))
+    limit2 = np.ones(2)
+    good = [tree._flat, tree._starts, leaves, tree.centre, tree.unit, tree.radius, C, limit2]
+
+    def call(*replace: tuple[int, object]) -> None:
+        args = list(good)
+        for k, value in replace:
+            args[k] = value
+        search(*args, 0, pr._DISK_ONLY, pr._DISK_LEVELS)
+
+    call()  # the good call runs
+    with pytest.raises(TypeError):
+        call((6, C.astype(np.float32)))  # queries of another type
+    with pytest.raises(ValueError):
+        call((7, np.ones(3)))  # one limit too many
+    with pytest.raises(ValueError):
+        call((1, tree._starts[:-1]))  # levels that do not cover the nodes
+    bad_leaves = leaves.copy()
+    bad_leaves[0, 0] = len(F)
+    with pytest.raises(ValueError, match="out of range"):
+        call((2, bad_leaves))
+    with pytest.raises(ValueError):
+        call((0, tree._flat[:, :13].copy()))  # rows of the wrong width
