@@ -296,9 +296,7 @@ def _profile_dict(profile: Any) -> dict[str, Any] | None:
     """A profile as the report's `options.printer` records it."""
     if profile is None:
         return None
-    from dataclasses import asdict as fields_of
-
-    data = fields_of(profile)
+    data = asdict(profile)
     data.pop("summary")
     if data["build_volume"] is not None:
         data["build_volume"] = list(data["build_volume"])

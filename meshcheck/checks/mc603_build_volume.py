@@ -41,18 +41,7 @@ def run(ctx: Context) -> Iterator[Diagnostic]:
     if printing is None or printing.fit is None or printing.fit.fits_as_is:
         return
     box = ctx.options.print_profile.build_volume
-    bbox = ctx.stats.get("bbox")
-    scale = 1.0
-    unit = ctx.mesh.source.unit
-    if unit is not None:
-        from meshcheck.io.scene import MM_PER_UNIT
-
-        scale = MM_PER_UNIT.get(unit, 1.0)
-    size = (
-        " × ".join(f"{(hi - lo) * scale:.4g}" for lo, hi in zip(*bbox, strict=True))
-        if bbox
-        else "?"
-    )
+    size = " × ".join(f"{e:.4g}" for e in printing.extent)  # millimetres, as judged
     volume = " × ".join(f"{v:g}" for v in box)
     if printing.fit.fits_in_some_orientation:
         how = "it fits when rotated (laid along another axis or diagonally)"

@@ -556,7 +556,7 @@ class _Hierarchy:
         face, all of it that close). The C kernel (`_ckernels.bvh_frontier`) runs the same
         search query by query and gives the same pairs in the same order; this numpy search
         is its reference (and the path where no compiler was available)."""
-        compiled = _compiled_frontier()
+        compiled = _c_search()
         if compiled is not None:
             qi, faces = self._compiled_frontier(compiled, C, limit2, tighten)
             return qi, faces, limit2
@@ -611,7 +611,7 @@ class _Hierarchy:
         return qi[keep], faces[keep], bound
 
 
-def _compiled_frontier():  # type: ignore[no-untyped-def]
+def _c_search():  # type: ignore[no-untyped-def]
     """The C hierarchy search, or None on the numpy path (MESHCHECK_KERNELS=numpy, or no C
     build)."""
     from meshcheck.core import kernels
@@ -902,6 +902,8 @@ class PrintReadiness(NamedTuple):
     overhang_area: float | None
     fit: BuildVolumeFit | None
     cavities: list[Cavity]
+    #: the part's extents (x, y, z) as placed, when the build volume was judged
+    extent: FloatArray | None = None
 
     @property
     def min_wall_thickness(self) -> float | None:
@@ -925,9 +927,12 @@ def print_readiness(V: FloatArray, F: IntArray, profile: object, solid: bool) ->
     unprintable = getattr(profile, "unprintable_wall", None)
     max_overhang = getattr(profile, "max_overhang", None)
     volume = getattr(profile, "build_volume", None)
-    fit = build_volume_fit(V[np.unique(F)], volume) if volume is not None and len(F) else None
+    fit = extent = None
+    if volume is not None and len(F):
+        used = V[np.unique(F)]
+        fit, extent = build_volume_fit(used, volume), used.max(axis=0) - used.min(axis=0)
     if not solid or len(F) == 0:
-        return PrintReadiness(False, None, none, none, None, none, None, fit, [])
+        return PrintReadiness(False, None, none, none, None, none, None, fit, [], extent)
     _, area = face_normals(V, F)
     thickness = None
     thin = unprintable_faces = none
@@ -947,5 +952,5 @@ def print_readiness(V: FloatArray, F: IntArray, profile: object, solid: bool) ->
     cavities = trapped_cavities(V, F) if getattr(profile, "trapped_cavities", False) else []
     return PrintReadiness(
         True, thickness, thin, unprintable_faces, thin_area, overhang, overhang_total, fit,
-        cavities,
+        cavities, extent,
     )  # fmt: skip

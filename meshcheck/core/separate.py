@@ -125,16 +125,11 @@ def drop_flat_shells(
     thickness 2 · |volume| / area is at most `thickness` (the distance below which the output's
     precision cannot tell two sheets apart) — they bound nothing, so the solid is the same
     without them. `kept_faces` and `kept_vertices` index the input."""
-    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    n = len(vertices)
-    all_faces = np.arange(len(F), dtype=np.int64)
-    all_vertices = np.arange(n, dtype=np.int64)
-    if len(F) == 0:
-        return vertices, F, all_faces, all_vertices, 0
-    label = _components(n, F.reshape(-1), np.roll(F, -1, axis=1).reshape(-1))[F[:, 0]]
+    F, label, shells = _shell_labels(len(vertices), faces)
+    if not shells:
+        return _without_shells(vertices, F, label, np.zeros(0, dtype=bool))
     a, b, c = vertices[F[:, 0]], vertices[F[:, 1]], vertices[F[:, 2]]
     cross = np.cross(b - a, c - a)
-    shells = int(label.max()) + 1
     area = np.bincount(label, np.linalg.norm(cross, axis=1) / 2, shells)
     volume = np.bincount(label, np.einsum("ij,ij->i", a, np.cross(b, c)) / 6, shells)
     flat = (np.abs(volume) <= FLAT_RATIO * area**1.5) | (2 * np.abs(volume) <= thickness * area)
@@ -157,14 +152,9 @@ def drop_planar_shells(
     exact remesher (which is slowest on coplanar pieces) its time. Unlike
     `drop_flat_shells`, this may run before the crossings are resolved: a shell that crosses
     itself with volumes that cancel is not planar, so it is kept."""
-    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    n = len(vertices)
-    all_faces = np.arange(len(F), dtype=np.int64)
-    all_vertices = np.arange(n, dtype=np.int64)
-    if len(F) == 0:
-        return vertices, F, all_faces, all_vertices, 0
-    label = _components(n, F.reshape(-1), np.roll(F, -1, axis=1).reshape(-1))[F[:, 0]]
-    shells = int(label.max()) + 1
+    F, label, shells = _shell_labels(len(vertices), faces)
+    if not shells:
+        return _without_shells(vertices, F, label, np.zeros(0, dtype=bool))
     a, b, c = vertices[F[:, 0]], vertices[F[:, 1]], vertices[F[:, 2]]
     cross = np.cross(b - a, c - a)
     twice = np.linalg.norm(cross, axis=1)
@@ -185,6 +175,16 @@ def drop_planar_shells(
     extent = np.linalg.norm(high - low, axis=1)
     planar = (twice[first] > 0) & (farthest <= PLANAR_RATIO * extent)
     return _without_shells(vertices, F, label, planar)
+
+
+def _shell_labels(n: int, faces: IntArray) -> tuple[IntArray, IntArray, int]:
+    """(faces as (F, 3) int64, the shell of each face, shell count): shells are the
+    edge-connected components over `n` vertices."""
+    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(F) == 0:
+        return F, np.zeros(0, dtype=np.int64), 0
+    label = _components(n, F.reshape(-1), np.roll(F, -1, axis=1).reshape(-1))[F[:, 0]]
+    return F, label, int(label.max()) + 1
 
 
 def _without_shells(
