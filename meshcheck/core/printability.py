@@ -82,6 +82,7 @@ _LOCAL = 8.0  # balls up to this many typical edges across shrink on their faces
 _CROWD = 96  # a ball meeting more faces than this asks for its nearest point instead
 _GROW = 1.5  # an empty guessed ball grows by this factor a round
 _EDGE_GAIN = 5e-3  # an edge sample stops once it cannot raise its face's radius by more
+_THREADED_SAMPLES = 20_000  # samples from which the C shrinking runs on several threads
 
 
 # --------------------------------------------------------------------------------------------
@@ -356,23 +357,20 @@ def _closed_shells(F: IntArray, label: IntArray, count: int) -> np.ndarray:
 def _half_edge_twins(F: IntArray) -> tuple[IntArray, IntArray, np.ndarray]:
     """For half-edge h = 3·f + k (corner k → k+1 of face f): (h, twin, unique) where twin is
     the one half-edge running the other way (−1 when there is none or several) and unique says
-    no other half-edge runs the same way."""
+    no other half-edge runs the same way. From the check's one edge sort (`topology`): a twin
+    exists exactly on an edge of two half-edges running opposite ways."""
+    from meshcheck.core import topology
+
     n = F.shape[0]
-    a = F.reshape(-1)
-    b = np.roll(F, -1, axis=1).reshape(-1)
-    big = np.int64(max(int(F.max(initial=0)) + 1, 1))
-    key = a * big + b
-    back = b * big + a
-    order = np.argsort(key, kind="stable")
-    skey = key[order]
-    lo = np.searchsorted(skey, back, side="left")
-    hi = np.searchsorted(skey, back, side="right")
-    same_lo = np.searchsorted(skey, key, side="left")
-    same_hi = np.searchsorted(skey, key, side="right")
-    unique = (same_hi - same_lo) == 1
-    one = (hi - lo) == 1
-    twin = np.where(one, order[np.minimum(lo, 3 * n - 1)], -1)
-    twin = np.where(unique, twin, -1)
+    table = topology.edge_table(F, int(F.max(initial=-1)) + 1)
+    h_edge = table.half_edge_edge
+    way = (F.reshape(-1) < F[:, [1, 2, 0]].reshape(-1)).astype(np.int64)
+    per_way = np.bincount(2 * h_edge + way, minlength=2 * table.edge_count.size)
+    unique = per_way[2 * h_edge + way] == 1
+    twin = np.full(3 * n, -1, dtype=np.int64)
+    opposite = ~table.same_way
+    twin[table.h1[opposite]] = table.h2[opposite]
+    twin[table.h2[opposite]] = table.h1[opposite]
     return np.arange(3 * n), twin, unique
 
 
@@ -455,6 +453,8 @@ class _Hierarchy:
         self._order = order
         self._area_normal = np.cross(self.b - self.a, self.c - self.a)[order]
         self._proj = np.stack([self.a[order], self.b[order], self.c[order]], axis=1)
+        self._proj9 = self._proj.reshape(n, 9)
+        self._corner_sum = self._proj.sum(axis=1)
         self.levels = [(lo, hi, *self._disks(begin))]  # leaves first, then up to the root
         for d in range(depth - 1, -1, -1):  # bounded: the depth of the tree
             lo = lo.reshape(-1, 2, 3).min(axis=1)
@@ -465,21 +465,38 @@ class _Hierarchy:
             else:  # large nodes are curved, their disks thick: boxes only
                 frame = np.zeros((begin.size, 6))
                 self.levels.append((lo, hi, frame, np.full((begin.size, 2), np.inf)))
-        del self._proj, self._area_normal
+        del self._proj, self._proj9, self._corner_sum, self._area_normal
         self.packed = [np.concatenate([lo, hi, f, z], axis=1) for lo, hi, f, z in self.levels]
         # the same levels in one array for the C search (`_ckernels.bvh_frontier`)
         self._flat = np.ascontiguousarray(np.concatenate(self.packed))
         self._starts = np.r_[0, np.cumsum([p.shape[0] for p in self.packed])].astype(np.int64)
+        self._corners: FloatArray | None = None
+
+    def search_arrays(self) -> tuple[FloatArray | IntArray, ...]:
+        """The hierarchy as the C kernels read it: levels packed, their starts, the leaves'
+        faces, the faces' disks (centre, axis, radius) and corners (F, 9)."""
+        if self._corners is None:
+            self._corners = np.ascontiguousarray(np.concatenate([self.a, self.b, self.c], 1))
+        leaves = np.ascontiguousarray(self.leaf_faces, dtype=np.int64)
+        return (self._flat, self._starts, leaves, self.centre, self.unit, self.radius,
+                self._corners)  # fmt: skip
 
     def _disks(self, begin: IntArray) -> tuple[FloatArray, FloatArray]:
         """Per node of a depth (the faces from each `begin` to the next, in space order): a
         bounding disk — centre o, unit axis n (the faces' mean normal), radius ρ across the
         axis and half-thickness τ along it — as (count, 6) [o, n] and (count, 2) [τ, ρ]. The
         box of a tilted, nearly flat patch is mostly empty space; the disk is thin, so a ball
-        tangent to the surface beside the patch is pruned by it instead of searching it."""
+        tangent to the surface beside the patch is pruned by it instead of searching it.
+        The C kernel (`_ckernels.bvh_disks`) gives the same bits; this is its reference."""
+        compiled = _c_kernel("bvh_disks")
+        if compiled is not None:
+            frame, size = np.empty((begin.size, 6)), np.empty((begin.size, 2))
+            sums = self._corner_sum
+            compiled(self._proj9, sums, self._area_normal, begin.astype(np.int64), frame, size)
+            return frame, size
         total = self._order.shape[0]
         node = np.repeat(np.arange(begin.size), np.diff(np.r_[begin, total]))
-        corners = np.add.reduceat(self._proj.sum(axis=1), begin)
+        corners = np.add.reduceat(self._corner_sum, begin)
         members = np.diff(np.r_[begin, total]).astype(np.float64)
         centre = corners / (3.0 * members[:, None])
         summed = np.add.reduceat(self._area_normal, begin)
@@ -556,7 +573,7 @@ class _Hierarchy:
         face, all of it that close). The C kernel (`_ckernels.bvh_frontier`) runs the same
         search query by query and gives the same pairs in the same order; this numpy search
         is its reference (and the path where no compiler was available)."""
-        compiled = _c_search()
+        compiled = _c_kernel("bvh_frontier")
         if compiled is not None:
             qi, faces = self._compiled_frontier(compiled, C, limit2, tighten)
             return qi, faces, limit2
@@ -611,16 +628,16 @@ class _Hierarchy:
         return qi[keep], faces[keep], bound
 
 
-def _c_search():  # type: ignore[no-untyped-def]
-    """The C hierarchy search, or None on the numpy path (MESHCHECK_KERNELS=numpy, or no C
-    build)."""
+def _c_kernel(name: str):  # type: ignore[no-untyped-def]
+    """The C kernel `name` of the hierarchy (`bvh_frontier`, `bvh_shrink`), or None on the
+    numpy path (MESHCHECK_KERNELS=numpy, or no C build)."""
     from meshcheck.core import kernels
 
     if not kernels.wanted(kernels.MIN_ELEMENTS_C):
         return None
     import importlib
 
-    return importlib.import_module("meshcheck.core._ckernels").bvh_frontier
+    return getattr(importlib.import_module("meshcheck.core._ckernels"), name)
 
 
 def _first_minimum(group: IntArray, value: FloatArray) -> IntArray:
@@ -693,7 +710,15 @@ def _shrink(
     the same point lies inside it; a larger ball asks for its nearest surface point, one
     shrink a round. A sample also stops once it is an upper bound at most `floor` (it can no
     longer matter). Returns (radii, contact points: the last surface point that bounded each
-    ball, NaN where none did). Samples marked `done` are returned as given."""
+    ball, NaN where none did). Samples marked `done` are returned as given (at most `cap`).
+
+    The C kernel (`_ckernels.bvh_shrink`) runs the same rounds sample by sample, each a
+    depth-first search for the nearest point inside the ball (of equally near points the
+    first in the hierarchy's leaf order, as here), on a few threads for many samples; this
+    numpy loop is its reference (and the path where no compiler was available)."""
+    compiled = _c_kernel("bvh_shrink")
+    if compiled is not None:
+        return _compiled_shrink(compiled, surface, p, n, r, upper, floor, cap, local, done)
     r = np.minimum(r, cap)
     upper = upper | (r >= cap)
     contact = np.full(p.shape, np.nan)
@@ -731,6 +756,58 @@ def _shrink(
         upper[grow[r[grow] >= cap]] = True
         active = np.sort(np.concatenate([moved, grow]))
     return r, contact
+
+
+def _compiled_shrink(
+    kernel: object,
+    surface: _Hierarchy,
+    p: FloatArray,
+    n: FloatArray,
+    r: FloatArray,
+    upper: np.ndarray,
+    floor: FloatArray,
+    cap: float,
+    local: float,
+    done: np.ndarray | None,
+) -> tuple[FloatArray, FloatArray]:
+    """`_shrink` through the C kernel; the samples are independent, so big batches are cut
+    into a few ranges run on threads (the kernel releases the GIL), with the same answer."""
+    count = p.shape[0]
+    p, n = np.ascontiguousarray(p, np.float64), np.ascontiguousarray(n, np.float64)
+    r = np.ascontiguousarray(r, np.float64)
+    upper = np.ascontiguousarray(upper, np.bool_)
+    floor = np.ascontiguousarray(floor, np.float64)
+    done = np.zeros(count, np.bool_) if done is None else np.ascontiguousarray(done, np.bool_)
+    radius, contact = np.empty(count), np.empty((count, 3))
+    tree = surface.search_arrays()
+
+    def run(begin: int, end: int) -> None:
+        part = slice(begin, end)
+        kernel(  # type: ignore[operator]
+            *tree, p[part], n[part], r[part], upper[part], floor[part], done[part], float(cap),
+            _ROUNDS, _GROW, _REL_TOL, _DISK_ONLY, _DISK_LEVELS, float(local), _CROWD, radius[part],
+            contact[part],
+        )  # fmt: skip
+
+    workers = _workers() if count >= _THREADED_SAMPLES else 1
+    if workers == 1:
+        run(0, count)
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        # many more ranges than threads: the balls' costs differ from place to place
+        cuts = np.linspace(0, count, 8 * workers + 1).astype(np.int64)
+        with ThreadPoolExecutor(workers) as pool:
+            list(pool.map(run, cuts[:-1], cuts[1:]))
+    return radius, contact
+
+
+def _workers() -> int:
+    """Threads allowed: the CPUs this process may run on, at most 8."""
+    import os
+
+    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(allowed or 1, 8))
 
 
 def _shrink_on_candidates(
@@ -791,7 +868,8 @@ def _wall(V: FloatArray, F: IntArray, limit: float | None) -> tuple[FloatArray, 
     nf = F.shape[0]
     if nf == 0:
         return np.zeros(0), np.zeros((0, 3))
-    used = np.unique(F)
+    used = np.zeros(V.shape[0], dtype=bool)
+    used[F] = True
     lo, hi = V[used].min(axis=0), V[used].max(axis=0)
     P = V - (lo + hi) / 2  # about the box centre: precision far from the origin
     cap = 0.5 * float(np.linalg.norm(hi - lo))
@@ -851,11 +929,20 @@ def _wall(V: FloatArray, F: IntArray, limit: float | None) -> tuple[FloatArray, 
     thickness_r = r_c.copy()
     if pick.size:
         face = f_of[pick]
-        edge_id = np.minimum(v0, v1)[pick] * np.int64(V.shape[0]) + np.maximum(v0, v1)[pick]
-        plane = np.round(normal[face] * 1e6).astype(np.int64)
-        rows = np.column_stack([edge_id, plane])
-        _, first, group = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        # a picked half-edge and its twin on a face of the same tangent plane share a ball,
+        # held by the first of the two
+        plane = np.round(normal * 1e6).astype(np.int64)
+        partner = twin[pick]
+        picked = np.zeros(3 * nf, dtype=bool)
+        picked[pick] = True
+        shared = partner >= 0
+        shared[shared] = picked[partner[shared]] & (
+            plane[face[shared]] == plane[partner[shared] // 3]
+        ).all(axis=1)
+        held_by = np.where(shared, np.minimum(pick, partner), pick)
+        _, group = np.unique(held_by, return_inverse=True)
         group = group.reshape(-1)
+        first = np.flatnonzero(held_by == pick)  # each group's holder, in group order
         ng = first.size
         ps = (P[v0[pick[first]]] + P[v1[pick[first]]]) / 2
         ns = normal[face[first]]

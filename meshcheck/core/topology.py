@@ -217,7 +217,7 @@ class EdgeTable(NamedTuple):
     pillow: np.ndarray  # (M,) the two faces also share their third vertex
 
 
-def _edge_table(faces: np.ndarray, n_vertices: int) -> EdgeTable:
+def edge_table(faces: np.ndarray, n_vertices: int) -> EdgeTable:
     """Sort the half-edges of `faces` once (compiled kernel for big meshes, else numpy)."""
     if kernels.wanted(faces.size):
         return EdgeTable(*kernels.edge_table(faces, n_vertices))
@@ -274,7 +274,7 @@ def build(faces: np.ndarray, n_vertices: int) -> Topology:
     faces = np.ascontiguousarray(faces, dtype=np.int64)
     n_faces = faces.shape[0]
     src = faces.reshape(-1)
-    table = _edge_table(faces, n_vertices)
+    table = edge_table(faces, n_vertices)
     order, starts, edge_count = table.order, table.starts, table.edge_count
     half_edge_edge, edges, first_half = table.half_edge_edge, table.edges, table.first_half
     h1, h2, same_way, pillow = table.h1, table.h2, table.same_way, table.pillow
