@@ -1,5 +1,5 @@
-/* C bodies of `meshcheck.core.kernels`: the same answers as the numpy reference path and the
- * numba kernels (meshcheck/core/_numba_kernels.py), without a JIT: built once by setuptools,
+/* C bodies of `meshcheck.core.kernels` and of printability's hierarchy: the same answers as
+ * the numpy reference path, without a JIT: built once by setuptools,
  * imported in about a millisecond.
  *
  * Plain CPython C API and the buffer protocol only (no numpy headers at build time). Inputs are
@@ -20,7 +20,7 @@
  *
  * Floating point: the build turns off contraction (-ffp-contract=off), so every product and sum
  * rounds as numpy's do; the face measures are bit-identical to the numpy path but for atan2
- * (libm's, as numba's, ≤ 1 ulp from numpy's SIMD one).
+ * (libm's, ≤ 1 ulp from numpy's SIMD one).
  */
 
 #define PY_SSIZE_T_CLEAN
@@ -879,7 +879,7 @@ root32(int32_t *parent, int32_t v)
     return v;
 }
 
-/* = _numba_kernels.corner_fans: the corners at each vertex joined across its manifold edges
+/* = kernels.corner_fans's numpy path: the corners at each vertex joined across its manifold edges
  * (an edge {v, w} is manifold when exactly two corners at v name w as a neighbour). Returns
  * (fan of each corner (int32 bytes), fan count, vertex of each fan (int64 bytes)). */
 static PyObject *
@@ -1048,7 +1048,7 @@ done:
 }
 
 /* ==============================================================================
- * Self-intersections: = meshcheck/core/_numba_self_intersections.py, function for function.
+ * Self-intersections: the compiled passes of meshcheck/core/self_intersections.py.
  *
  * The filtered predicates use the same formulas in the same evaluation order as
  * predicates.py (no contraction: -ffp-contract=off), hence the same proven error bounds; a
@@ -1057,7 +1057,7 @@ done:
  * ============================================================================== */
 
 /* = predicates.O3_ERR, O2_ERR, O3_LO, O3_HI, O2_LO, O2_HI (checked at import by
- * self_intersections: a mismatch disables these kernels) */
+ * self_intersections: a mismatch is a KernelBuildError) */
 #define O3_ERR 0x1p-49
 #define O2_ERR 0x1p-50
 #define O3_LO 0x1p-250
@@ -1473,7 +1473,7 @@ face_box(const double *Vb, int64_t i0, int64_t i1, int64_t i2, float *B)
     return e;
 }
 
-/* = _numba_self_intersections.face_filter over faces f0..f1-1 */
+/* self_intersections' face filter over faces f0..f1-1 */
 static PyObject *
 si_face_filter(PyObject *self, PyObject *args)
 {
@@ -2618,6 +2618,35 @@ node_near2(const bvh *t, const double *g, const double *c, Py_ssize_t depth)
     return near2;
 }
 
+/* 1 when node g may come within √bound2 of c: node_near2(...) <= bound2, the cheap box test
+ * first and the disk only when the box does not already rule the node out */
+static inline int
+node_within(const bvh *t, const double *g, const double *c, Py_ssize_t depth, double bound2)
+{
+    if (depth >= t->disk_only) {
+        double s = 0.0;
+        for (int k = 0; k < 3; k++) {
+            double d = fmax(g[k] - c[k], 0.0) + fmax(c[k] - g[3 + k], 0.0);
+            s += d * d;
+        }
+        if (s > bound2) {
+            return 0;
+        }
+    }
+    if (depth <= t->disk_levels) {
+        double r0 = c[0] - g[6], r1 = c[1] - g[7], r2 = c[2] - g[8];
+        double axial = r0 * g[9] + r1 * g[10] + r2 * g[11];
+        double gap_a = fmax(fabs(axial) - g[12], 0.0);
+        if (gap_a * gap_a > bound2) {
+            return 0;
+        }
+        double side = (r0 * r0 + r1 * r1 + r2 * r2) - axial * axial;
+        double gap_l = fmax(sqrt(fmax(side, 0.0)) - g[13], 0.0);
+        return gap_a * gap_a + gap_l * gap_l <= bound2;
+    }
+    return 1;
+}
+
 /* 1 when face f, a disk of zero thickness about its centroid, may come within √bound of c */
 static inline int
 face_near(const bvh *t, int64_t f, const double *c, double bound)
@@ -2959,22 +2988,22 @@ bvh_collect(const bvh *t, const double *c, double bound2, int64_t *faces, Py_ssi
     Py_ssize_t top = t->levels - 1, n_stack = 0, count = 0;
     int64_t n_top = t->starts[top + 1] - t->starts[top];
     for (int64_t j = n_top - 1; j >= 0; j--) {
-        stack[n_stack++] = (j << 8) | top;
+        if (node_within(t, t->packed + 14 * (t->starts[top] + j), c, top, bound2)) {
+            stack[n_stack++] = (j << 8) | top;
+        }
     }
     while (n_stack > 0) {
         int64_t entry = stack[--n_stack];
         Py_ssize_t depth = (Py_ssize_t)(entry & 0xff);
         int64_t node = entry >> 8;
-        const double *g = t->packed + 14 * (t->starts[depth] + node);
-        if (node_near2(t, g, c, depth) > bound2) {
-            continue;
-        }
-        if (depth > 0) {
+        if (depth > 0) { /* the children that may come near, the first on top */
+            const double *base = t->packed + 14 * t->starts[depth - 1];
             int64_t below = t->starts[depth] - t->starts[depth - 1];
-            if (2 * node + 1 < below) {
-                stack[n_stack++] = ((2 * node + 1) << 8) | (depth - 1);
+            for (int64_t kid = 2 * node + 1; kid >= 2 * node; kid--) {
+                if (kid < below && node_within(t, base + 14 * kid, c, depth - 1, bound2)) {
+                    stack[n_stack++] = (kid << 8) | (depth - 1);
+                }
             }
-            stack[n_stack++] = ((2 * node) << 8) | (depth - 1); /* the first child first */
             continue;
         }
         for (int s = 0; s < 4; s++) {
@@ -3347,7 +3376,7 @@ static PyMethodDef methods[] = {
     {"bounding_box", bounding_box, METH_VARARGS,
      "bounding_box(points (V,3) f64, used (V or 0) bool) -> (ok, lo xyz, hi xyz)"},
     {"si_face_filter", si_face_filter, METH_VARARGS,
-     "= _numba_self_intersections.face_filter(Vt, Vb, F, f0, f1, box, ext, axis, orient)"},
+     "self_intersections' face filter (Vt, Vb, F, f0, f1, box, ext, axis, orient)"},
     {"si_box_stats", si_box_stats, METH_VARARGS,
      "= box_stats(box, orient) -> (n, (lo xyz), (hi xyz))"},
     {"si_sort_pairs", si_sort_pairs, METH_VARARGS,

@@ -82,7 +82,7 @@ _LOCAL = 8.0  # balls up to this many typical edges across shrink on their faces
 _CROWD = 96  # a ball meeting more faces than this asks for its nearest point instead
 _GROW = 1.5  # an empty guessed ball grows by this factor a round
 _EDGE_GAIN = 5e-3  # an edge sample stops once it cannot raise its face's radius by more
-_THREADED_SAMPLES = 20_000  # samples from which the C shrinking runs on several threads
+_THREADED_SAMPLES = 4096  # samples from which the C shrinking runs on several threads
 
 
 # --------------------------------------------------------------------------------------------
@@ -696,6 +696,7 @@ def _shrink(
     cap: float,
     local: float,
     done: np.ndarray | None = None,
+    order: IntArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Inscribed-ball radii at points p with outward unit normals n, starting from radii r
     that are upper bounds where `upper` says so and guesses elsewhere.
@@ -715,10 +716,21 @@ def _shrink(
     The C kernel (`_ckernels.bvh_shrink`) runs the same rounds sample by sample, each a
     depth-first search for the nearest point inside the ball (of equally near points the
     first in the hierarchy's leaf order, as here), on a few threads for many samples; this
-    numpy loop is its reference (and the path where no compiler was available)."""
+    numpy loop is its reference (and the path where no compiler was available). `order`, the
+    samples in space order, lets the kernel's neighbouring samples share one search; it
+    changes no answer (and the numpy loop, all samples at once, has no use for it)."""
     compiled = _c_kernel("bvh_shrink")
     if compiled is not None:
-        return _compiled_shrink(compiled, surface, p, n, r, upper, floor, cap, local, done)
+        if order is None:
+            return _compiled_shrink(compiled, surface, p, n, r, upper, floor, cap, local, done)
+        done_o = None if done is None else done[order]
+        r_o, q_o = _compiled_shrink(
+            compiled, surface, p[order], n[order], r[order], upper[order], floor[order], cap,
+            local, done_o,
+        )  # fmt: skip
+        radius, contact = np.empty_like(r_o), np.empty_like(q_o)
+        radius[order], contact[order] = r_o, q_o
+        return radius, contact
     r = np.minimum(r, cap)
     upper = upper | (r >= cap)
     contact = np.full(p.shape, np.nan)
@@ -895,7 +907,7 @@ def _wall(V: FloatArray, F: IntArray, limit: float | None) -> tuple[FloatArray, 
         ~good[seeds],
         np.zeros(seeds.size),
         cap,
-        0.0,  # growing guesses overshoot: one nearest point a round
+        _LOCAL * guess,
     )
     rank = np.empty(nf, dtype=np.int64)
     rank[surface.order] = np.arange(nf)
@@ -908,8 +920,9 @@ def _wall(V: FloatArray, F: IntArray, limit: float | None) -> tuple[FloatArray, 
     done = np.zeros(nf, dtype=bool)
     done[seeds] = True
     r_c, q_c = _shrink(
-        surface, centroid, normal, start, upper, np.zeros(nf), cap, _LOCAL * guess, done
-    )
+        surface, centroid, normal, start, upper, np.zeros(nf), cap, _LOCAL * guess, done,
+        surface.order,
+    )  # fmt: skip
     q_c[seeds] = q_seed
     r_c = np.where(good, r_c, 0.0)
 
@@ -1016,7 +1029,9 @@ def print_readiness(V: FloatArray, F: IntArray, profile: object, solid: bool) ->
     volume = getattr(profile, "build_volume", None)
     fit = extent = None
     if volume is not None and len(F):
-        used = V[np.unique(F)]
+        mask = np.zeros(V.shape[0], dtype=bool)
+        mask[F] = True
+        used = V[mask]
         fit, extent = build_volume_fit(used, volume), used.max(axis=0) - used.min(axis=0)
     if not solid or len(F) == 0:
         return PrintReadiness(False, None, none, none, None, none, None, fit, [], extent)

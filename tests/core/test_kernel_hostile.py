@@ -83,6 +83,49 @@ def frontier_args(**kw):
     a.update(kw)
     return tuple(a[k] for k in ("packed", "starts", "leaves", "centre", "unit", "radius", "C",
                                 "limit2", "tighten", "disk_only", "disk_levels"))
+
+def shrink_args(**kw):
+    # a 4 x 4 mm plate 2 mm thick (the hierarchy printability builds), one sample at the
+    # centre of its bottom looking down, from a guess of 0.5: the inscribed ball has radius 1
+    # and touches the top at (2, 2, 2)
+    from meshcheck.core import printability as pr
+    V = np.array([[x, y, z] for x in (0, 4) for y in (0, 4) for z in (0, 2)], float)
+    F = np.array([[0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3], [0, 1, 3], [0, 3, 2],
+                  [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6]])
+    tree = dict(zip(("packed", "starts", "leaves", "centre", "unit", "radius", "corners"),
+                    pr._Hierarchy(V, F).search_arrays()))
+    a = dict(tree, p=np.array([[2.0, 2.0, 0.0]]), n=np.array([[0.0, 0.0, -1.0]]),
+             r=np.array([0.5]), upper=np.zeros(1, np.bool_), floor=np.zeros(1),
+             done=np.zeros(1, np.bool_), cap=10.0, rounds=64, grow=1.5, rel_tol=1e-7,
+             disk_only=3, disk_levels=8, local=2.0, crowd=96, out_r=np.empty(1),
+             out_q=np.empty((1, 3)))
+    a.update(kw)
+    return tuple(a[k] for k in ("packed", "starts", "leaves", "centre", "unit", "radius",
+                                "corners", "p", "n", "r", "upper", "floor", "done", "cap",
+                                "rounds", "grow", "rel_tol", "disk_only", "disk_levels", "local",
+                                "crowd", "out_r", "out_q"))
+
+def shrunk(**kw):
+    args = shrink_args(**kw)
+    c.bvh_shrink(*args)
+    return args[-2].tolist(), args[-1].tolist()
+
+def disks_args(**kw):
+    # one level of one node: the right triangle (0,0,0), (1,0,0), (0,1,0)
+    corners = np.array([[0.0, 0, 0, 1, 0, 0, 0, 1, 0]])
+    a = dict(corners=corners, sums=corners.reshape(1, 3, 3).sum(axis=1),
+             normal=np.array([[0.0, 0.0, 1.0]]), begin=I(0), frame=np.empty((1, 6)),
+             size=np.empty((1, 2)))
+    a.update(kw)
+    return tuple(a[k] for k in ("corners", "sums", "normal", "begin", "frame", "size"))
+
+def disks(**kw):
+    n = len(kw.get("begin", [0]))
+    kw.setdefault("frame", np.empty((n, 6)))
+    kw.setdefault("size", np.empty((n, 2)))
+    a = disks_args(**kw)
+    c.bvh_disks(*a)
+    return a[4], a[5]
 """
 
 # kernel -> [(what is wrong, the call, the outcome: an exception's name or OK)]. OK cases check
@@ -464,6 +507,73 @@ CASES: dict[str, list[tuple[str, str, str]]] = {
         (
             "queries strided",
             "c.bvh_frontier(*frontier_args(C=np.zeros((4, 3))[::2], limit2=np.ones(2)))",
+            "ValueError",
+        ),
+    ],
+    "bvh_shrink": [
+        ("valid: the plate's ball", "assert shrunk() == ([1.0], [[2.0, 2.0, 2.0]])", "OK"),
+        (
+            "valid: both local and large balls reach it",
+            "assert shrunk(local=0.0) == shrunk(crowd=0) == ([1.0], [[2.0, 2.0, 2.0]])",
+            "OK",
+        ),
+        (
+            "valid: a done sample is returned capped, without contact",
+            "r, q = shrunk(done=np.ones(1, np.bool_), r=np.array([20.0])); "
+            "assert r == [10.0] and np.isnan(q).all()",
+            "OK",
+        ),
+        (
+            "valid: no rounds leave the guess",
+            "r, q = shrunk(rounds=0); assert r == [0.5] and np.isnan(q).all()",
+            "OK",
+        ),
+        ("no arguments", "c.bvh_shrink()", "TypeError"),
+        ("p float32", "shrunk(p=np.zeros((1, 3), np.float32))", "TypeError"),
+        ("upper int64", "shrunk(upper=np.zeros(1, np.int64))", "TypeError"),
+        ("p (1, 2)", "shrunk(p=np.zeros((1, 2)))", "ValueError"),
+        ("a radius per sample missing", "shrunk(r=np.zeros(2))", "ValueError"),
+        ("corners of one face short", "shrunk(corners=np.zeros((11, 9)))", "ValueError"),
+        ("leaf face past the faces", "shrunk(leaves=np.full((4, 4), 12, np.int64))", "ValueError"),
+        ("starts past packed", "shrunk(starts=I(0, 4, 6, 9))", "ValueError"),
+        ("out radius over r", "a = np.zeros(1); shrunk(r=a, out_r=a)", "ValueError"),
+        ("out contact over p", "a = np.zeros((1, 3)); shrunk(p=a, out_q=a)", "ValueError"),
+        ("grow 1", "shrunk(grow=1.0)", "ValueError"),
+        ("rel_tol 1", "shrunk(rel_tol=1.0)", "ValueError"),
+        ("cap NaN", "shrunk(cap=float('nan'))", "ValueError"),
+        ("local NaN", "shrunk(local=float('nan'))", "ValueError"),
+        ("crowd negative", "shrunk(crowd=-1)", "ValueError"),
+        ("rounds negative", "shrunk(rounds=-1)", "ValueError"),
+    ],
+    "bvh_disks": [
+        (
+            "valid: the triangle's disk",
+            "f, s = disks(); f, s = f[0], s[0]; "
+            "assert np.allclose(f, [1/3, 1/3, 0, 0, 0, 1], rtol=0, atol=1e-15) and s[0] == 0 "
+            "and abs(s[1] - 5 ** 0.5 / 3) < 1e-12",
+            "OK",
+        ),
+        (
+            "valid: normals cancelling give the +z axis",
+            "assert disks(normal=np.zeros((1, 3)))[0][0][3:].tolist() == [0.0, 0.0, 1.0]",
+            "OK",
+        ),
+        ("no arguments", "c.bvh_disks()", "TypeError"),
+        ("corners (1, 8)", "disks(corners=np.zeros((1, 8)))", "ValueError"),
+        ("sums float32", "disks(sums=np.zeros((1, 3), np.float32))", "TypeError"),
+        ("begin not at 0", "disks(begin=I(1))", "ValueError"),
+        ("begin not rising", "disks(begin=I(0, 0))", "ValueError"),
+        ("begin past the faces", "disks(begin=I(0, 5))", "ValueError"),
+        ("a frame per node missing", "disks(frame=np.empty((2, 6)))", "ValueError"),
+        ("normals of faces short", "disks(normal=np.zeros((0, 3)))", "ValueError"),
+        (
+            "out size over out frame",
+            "f = np.empty(8); disks(frame=f[:6].reshape(1, 6), size=f[4:6].reshape(1, 2))",
+            "ValueError",
+        ),
+        (
+            "out frame over the corners",
+            "k = np.zeros((1, 9)); disks(corners=k, frame=k[:, :6])",
             "ValueError",
         ),
     ],
