@@ -8,14 +8,16 @@ largest relative error over the faces as well as the time.
 
 Rows:
 
-- `meshcheck check` on the mesh written as binary STL (the plain check, a child process: the
-  issue's budget is "thickness ≤ 2× the plain check");
+- `meshcheck check --no-cache` on the mesh written as binary STL (the plain check, a child
+  process), and the same with `--printer fdm-0.4` (the issue's budget: ≤ 2× the plain check;
+  its error is that of the report's `min_wall_thickness`);
 - `meshcheck.core.printability.wall_thickness` in this process (the mesh already in memory);
 - `thin_wall_area` with a minimum wall of 1.5× the wall (every face is thinner: the error is
   that of the area found against the whole area), the print check's question, which lets no
   ball grow past the minimum;
 - trimesh's `proximity.thickness(method="max_sphere")` at the face centroids, when trimesh and
-  its spatial index (rtree) import — else the row says why it did not run;
+  its spatial index (rtree) import — else the row says why it did not run. It holds gigabytes
+  per ten thousand points, so it is timed on 2,000 centroids and scaled to all faces;
 - MeshLib's `computeInSphereThicknessAtVertices`, when `meshlib` is installed.
 
     python -m bench.printability [--faces 200000] [--outer 20] [--inner 18] [--timeout 600]
@@ -95,11 +97,26 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         stl = Path(tmp) / "hollow_sphere.stl"
         write_stl(stl, V, F, "hollow sphere for bench.printability")
-        cmd = [sys.executable, "-m", "meshcheck", "check", str(stl)]
+        cmd = [sys.executable, "-m", "meshcheck", "check", "--no-cache", str(stl)]
         start = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, timeout=args.timeout, check=False)
         plain = time.perf_counter() - start
         rows.append(("meshcheck check (child process)", plain, None, f"exit {proc.returncode}"))
+        start = time.perf_counter()
+        proc = subprocess.run(
+            [*cmd, "--printer", "fdm-0.4", "--format", "json"],
+            capture_output=True, timeout=args.timeout, check=False,
+        )  # fmt: skip
+        printed = time.perf_counter() - start
+        error = _reported_error(proc.stdout, wall)
+        rows.append(
+            (
+                "meshcheck check --printer fdm-0.4 (child process)",
+                printed,
+                error,
+                f"{printed / plain:.2f}× the check; min_wall_thickness",
+            )
+        )
     seconds, t = _timed(lambda: printability.wall_thickness(V, F))
     err = float(np.nanmax(np.abs(t - wall)) / wall)
     rows.append(("meshcheck wall_thickness", seconds, err, f"{seconds / plain:.2f}× the check"))
@@ -123,14 +140,31 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _reported_error(stdout: bytes, wall: float) -> float | None:
+    """The relative error of the report's min_wall_thickness against the known wall."""
+    import json
+
+    try:
+        value = json.loads(stdout)["files"][0]["stats"]["min_wall_thickness"]
+    except (ValueError, KeyError, IndexError, TypeError):
+        return None
+    return None if value is None else abs(value - wall) / wall
+
+
+#: trimesh's max_sphere thickness holds gigabytes per ten thousand points (8.7 GB at 20k):
+#: it is timed on this many face centroids (every k-th face) and scaled to all faces
+TRIMESH_POINTS = 2000
+
+
 def _trimesh_row(V: np.ndarray, F: np.ndarray, wall: float) -> tuple:
     name = "trimesh proximity.thickness (max_sphere)"
     try:
         import trimesh
 
         mesh = trimesh.Trimesh(V, F, process=False)
-        points = mesh.triangles_center
-        normals = mesh.face_normals
+        step = max(1, len(F) // TRIMESH_POINTS)
+        points = mesh.triangles_center[::step]
+        normals = mesh.face_normals[::step]
         _ = mesh.triangles_tree  # needs rtree
     except Exception as exc:  # an absent peer or its index: a row, not a failure
         return (name, None, None, f"did not run: {type(exc).__name__}: {exc}")
@@ -140,7 +174,8 @@ def _trimesh_row(V: np.ndarray, F: np.ndarray, wall: float) -> tuple:
         )
     )
     err = float(np.nanmax(np.abs(np.asarray(t) - wall)) / wall)
-    return (name, seconds, err, "at face centroids")
+    scaled = seconds * len(F) / len(points)
+    return (name, scaled, err, f"at face centroids: {len(points)} timed, scaled to {len(F)}")
 
 
 def _meshlib_row(V: np.ndarray, F: np.ndarray, wall: float) -> tuple:
