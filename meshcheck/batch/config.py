@@ -14,15 +14,11 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from meshcheck.options import TUNABLE_BY_NAME, CheckOptions, parse_size
+from meshcheck.options import OPTION_BY_NAME, OPTION_TABLE, TUNABLE_KINDS, CheckOptions, parse_size
 
-#: the keys a config may hold: these, and every check tunable (`needle-ratio`, …), spelled
-#: as its `meshcheck check` flag
-_TOP_KEYS = {
-    "select", "ignore", "per-file-ignores", "fail-on", "weld-tolerance", "exclude", "include",
-    "jobs", "expect", "allow-open", "timeout", "self-intersections", "severity", "max-memory",
-    "trapped-cavities", *TUNABLE_BY_NAME,
-}  # fmt: skip
+#: the keys a config may hold: the options of `meshcheck.options.OPTION_TABLE` that are config
+#: keys, each spelled as its `meshcheck check` flag
+_TOP_KEYS = {o.name for o in OPTION_TABLE if o.config}
 _EXPECT_KEYS = {"closed", "genus", "components", "allow-open"}
 
 
@@ -342,47 +338,36 @@ def _severities(value: Any, where: str) -> dict[str, str]:
 
 
 def _check_value(key: str, value: Any, where: str) -> Any:
-    tunable = TUNABLE_BY_NAME.get(key)
-    if tunable is not None:
+    """One top-level value, validated by its option's kind (`meshcheck.options.Option`)."""
+    option = OPTION_BY_NAME[key]  # (the keys were checked against the table before)
+    if option.kind in TUNABLE_KINDS:
         try:
-            return tunable.check(value)
+            return option.check(value)
         except ValueError as error:
             raise ConfigError(f"{where}: {error}") from None
-    if key == "max-memory":
+    if option.kind == "memory":
         if not (value == "auto" or parse_size(value) is not None):
             raise ConfigError(
                 f'{where}: max-memory must be a size like 8GiB, 0 (no limit) or "auto", '
                 f"not {value!r}"
             )
         return value
-    if key in ("select", "ignore"):
+    if option.kind == "codes":
         return _codes(value, f"{where}: {key}")
-    if key in ("exclude", "include"):
+    if option.kind == "globs":
         if isinstance(value, str):
             value = [value]
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
             raise ConfigError(f"{where}: {key} must be a list of glob patterns")
         return tuple(value)
-    if key == "fail-on":
+    if option.kind == "level":
         if value not in ("error", "warning", "info"):
-            raise ConfigError(f"{where}: fail-on must be error, warning or info, not {value!r}")
+            raise ConfigError(f"{where}: {key} must be error, warning or info, not {value!r}")
         return value
-    if key in ("weld-tolerance", "timeout"):
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float))
-            or not 0 < value < float("inf")
-        ):
-            raise ConfigError(f"{where}: {key} must be a finite number > 0, not {value!r}")
-        return float(value)
-    if key == "jobs":
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ConfigError(f"{where}: jobs must be a whole number ≥ 1")
-        return value
-    if key == "severity":
+    if option.kind == "severities":
         return _severities(value, where)
-    if key in ("allow-open", "self-intersections", "trapped-cavities"):
+    if option.kind == "bool":
         if not isinstance(value, bool):
             raise ConfigError(f"{where}: {key} must be true or false")
         return value
-    raise ConfigError(f"{where}: unknown key {key!r}")  # pragma: no cover (checked above)
+    raise ConfigError(f"{where}: {key}: no rule for a {option.kind} value")  # pragma: no cover

@@ -26,7 +26,7 @@ from meshcheck.cli.output import (
 )
 from meshcheck.io.registry import EXTENSIONS
 from meshcheck.model import ExitCode, FileReport
-from meshcheck.options import TUNABLES, CheckOptions
+from meshcheck.options import OPTION_TABLE, CheckOptions
 from meshcheck.report import FORMATTERS
 
 
@@ -260,38 +260,30 @@ def _unreadable_paths(args: CheckArgs) -> dict[str, str]:
 def _options_from(
     args: CheckArgs, values: dict[str, Any], primary: dict[str, Any] | None = None
 ) -> CheckOptions:
-    """A config's values under the command line's flags (which always win); `fail-on` is a
-    run setting, so it always comes from the primary config."""
-    run_values = values if primary is None else primary
-    tolerance = args.weld_tolerance
-    if tolerance is None and not args.no_weld:
-        tolerance = values.get("weld-tolerance")
-    tuned: dict[str, Any] = {}
-    for tunable in TUNABLES:  # the flag, else the config key, else the default
-        value = getattr(args, tunable.field)
-        if value is None:
-            value = values.get(tunable.name)
+    """A config's values under the command line's flags (which always win), option by option
+    of `meshcheck.options.OPTION_TABLE`: the flag, else the config key, else the default. A
+    run-wide option (`fail-on`) comes from the primary config; `--no-weld` turns the weld
+    off whatever the tolerance."""
+    chosen: dict[str, Any] = {}
+    for option in OPTION_TABLE:
+        if option.field is None or option.kind == "weld":
+            continue
+        given = getattr(args, option.field) if option.flag else None
+        if option.kind == "codes":
+            given = params.check_codes(given or (), f"--{option.name}") or None
+        source = primary if option.run_wide and primary is not None else values
+        if option.kind == "severities":  # the command line's overrides win, code by code
+            given = {**source.get(option.name, {}), **params.severities(given or ())}
+            chosen[option.field] = tuple(sorted(given.items()))
+            continue
+        value = given if given is not None else source.get(option.name) if option.config else None
         if value is not None:
-            tuned[tunable.field] = value
-    crossings = args.self_intersections
-    if crossings is None:
-        crossings = values.get("self-intersections", True)
-    return CheckOptions(
-        **tuned,
-        weld="none" if args.no_weld else ("tolerance" if tolerance else "exact"),
-        weld_tolerance=tolerance or 0.0,
-        select=params.check_codes(args.select, "--select") or values.get("select", ()),
-        ignore=params.check_codes(args.ignore, "--ignore") or values.get("ignore", ()),
-        # the command line's overrides win, code by code, over the config's table
-        severity=tuple(
-            sorted({**values.get("severity", {}), **params.severities(args.severity)}.items())
-        ),
-        fail_on=args.fail_on or run_values.get("fail-on", "error"),
-        allow_open=values.get("allow-open", False) if args.allow_open is None else args.allow_open,
-        timings=args.timings,
-        self_intersections=crossings,
-        trapped_cavities=values.get("trapped-cavities"),
-    )
+            chosen[option.field] = value
+    if args.no_weld:
+        chosen.pop("weld_tolerance", None)
+    tolerance = chosen.get("weld_tolerance")
+    chosen["weld"] = "none" if args.no_weld else ("tolerance" if tolerance else "exact")
+    return CheckOptions(**chosen)
 
 
 def _files(args: CheckArgs, config: Any, unreadable: dict[str, str]) -> list[str]:
@@ -392,13 +384,11 @@ def _known_baseline(path: str | None) -> Any:
 
 
 def _cli_fixed(args: CheckArgs) -> frozenset[str]:
-    """Options given on the command line, which a config's per-file values never override."""
-    given = {
-        "expect_genus": args.expect_genus is not None,
-        "expect_components": args.expect_components is not None,
-        "allow_open": args.allow_open is not None,
-    }
-    return frozenset(name for name, on in given.items() if on)
+    """Options given on the command line, which a config's per-file values never override:
+    the table's per-file options (`expect-genus`, …) whose flag was given."""
+    return frozenset(
+        str(o.field) for o in OPTION_TABLE if o.per_file and getattr(args, str(o.field)) is not None
+    )
 
 
 def _run(

@@ -8,7 +8,7 @@ from typing import Any, TypeVar
 
 import click
 
-from meshcheck.options import TUNABLES, Tunable, parse_size
+from meshcheck.options import TUNABLES, Option, parse_size
 
 #: Below this a worker cannot even import numpy (measured: 64 MiB fails, 128 MiB starts).
 MIN_WORKER_MEMORY = 128 << 20
@@ -34,7 +34,7 @@ class ByteSize(click.ParamType):
 class TunableValue(click.ParamType):
     """A check tunable from the command line, held to the same rule as its config key."""
 
-    def __init__(self, tunable: Tunable) -> None:
+    def __init__(self, tunable: Option) -> None:
         self.tunable = tunable
         self.name = {
             "number": "float",
@@ -57,7 +57,7 @@ class TunableValue(click.ParamType):
             self.fail(f"{value!r} is not {self.tunable.rule}", param, ctx)
 
 
-def _shown_default(tunable: Tunable) -> str:
+def _shown_default(tunable: Option) -> str:
     """The default as --help shows it: 1e-06, 32, 4GiB; empty when there is none."""
     value = tunable.default
     if value is None:
@@ -77,11 +77,11 @@ def tunables() -> Callable[[F], F]:
     """One flag per entry of `meshcheck.options.TUNABLES` (`--needle-ratio`, …); None when not
     given, so a config value can stand in (the command line still wins)."""
 
-    def option(tunable: Tunable) -> Callable[[F], F]:
+    def option(tunable: Option) -> Callable[[F], F]:
         shown = _shown_default(tunable)
         return click.option(
             f"--{tunable.name}",
-            tunable.field,
+            str(tunable.field),
             type=TunableValue(tunable),
             default=None,
             metavar={

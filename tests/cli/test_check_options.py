@@ -1,6 +1,6 @@
-"""Every option a check names in `OPTIONS` is something a user can set: a `meshcheck check`
-flag and a config key of the same spelling, held to one rule (issue 23: MC502 advertised
-`needle-ratio`, which neither the command line nor a config accepted)."""
+"""An option a check names in `OPTIONS` changes what it reports, from the flag and from the
+config key (issue 23: MC502 advertised `needle-ratio`, which neither accepted). That each is
+a flag and a config key of the option table is `tests/test_option_table.py`'s."""
 
 from __future__ import annotations
 
@@ -10,49 +10,8 @@ from pathlib import Path
 import pytest
 
 from meshcheck.batch.config import ConfigError, load_config
-from meshcheck.checks import ALL
 from meshcheck.cli import main
-from meshcheck.cli.check import check as check_command
 from tests.conftest import FIXTURES, split_runner
-
-#: for each option a check may name: a valid config value (as TOML) and the value it stands for
-_VALID = {
-    "timeout": ("5.0", 5.0),
-    "max-memory": ('"1GiB"', "1GiB"),
-    "allow-open": ("true", True),
-    "self-intersections": ("false", False),
-    "expect-genus": ("0", 0),
-    "expect-components": ("1", 1),
-    "crack-tolerance": ("1e-5", 1e-5),
-    "high-degree": ("40", 40),
-    "needle-ratio": ("1e-4", 1e-4),
-    "max-file-size": ('"2GiB"', 2 << 30),
-    "max-faces": ("1000", 1000),
-    "printer": ('"fdm-0.4"', "fdm-0.4"),
-    "min-wall": ("0.8", 0.8),
-    "unprintable-wall": ("0.4", 0.4),
-    "max-overhang": ("45", 45.0),
-    "build-volume": ('"250x210x220"', (250.0, 210.0, 220.0)),
-}
-
-NAMED = sorted({(check.code, name) for check in ALL for name in check.options})
-
-
-def _flags() -> set[str]:
-    return {opt for param in check_command.params for opt in (*param.opts, *param.secondary_opts)}
-
-
-@pytest.mark.parametrize("code,name", NAMED, ids=[f"{c}-{n}" for c, n in NAMED])
-def test_each_option_a_check_names_is_a_check_flag(code: str, name: str) -> None:
-    assert f"--{name}" in _flags(), f"{code} names {name!r}, which `meshcheck check` lacks"
-
-
-@pytest.mark.parametrize("code,name", NAMED, ids=[f"{c}-{n}" for c, n in NAMED])
-def test_each_option_a_check_names_is_a_config_key(code: str, name: str, tmp_path: Path) -> None:
-    text, value = _VALID[name]
-    (tmp_path / "meshcheck.toml").write_text(f"{name} = {text}\n")
-    config = load_config(str(tmp_path / "meshcheck.toml"))
-    assert config.values == {name: value}, f"{code} names {name!r}, which a config lacks"
 
 
 def _needles(*args: str, cwd: Path) -> tuple[int, dict]:
