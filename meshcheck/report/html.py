@@ -30,6 +30,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+from meshcheck.report.raster import SHADE_RANGE, SHADE_STEPS
 from meshcheck.report.text import printable
 
 ASSETS = Path(__file__).with_name("assets")
@@ -79,6 +80,8 @@ def keep_view(folder: str, report: Any, ctx: Any) -> None:
     }
     for k, overlay in enumerate(view.overlays):
         arrays[f"overlay{k}"] = overlay.coordinates
+        if overlay.shade is not None:
+            arrays[f"shade{k}"] = overlay.shade
     write_atomically(target, lambda out: np.savez(out, **arrays))
 
 
@@ -92,7 +95,13 @@ def load_view(folder: str, report: Any) -> Any:
         with np.load(view_file(folder, report.path), allow_pickle=False) as kept:
             n_shells, full = (int(v) for v in kept["meta"])
             overlays = tuple(
-                Overlay(str(name), str(kind), kept[f"overlay{k}"], int(found))
+                Overlay(
+                    str(name),
+                    str(kind),
+                    kept[f"overlay{k}"],
+                    int(found),
+                    kept[f"shade{k}"] if f"shade{k}" in kept.files else None,
+                )
                 for k, (name, kind, found) in enumerate(
                     zip(kept["names"], kept["kinds"], kept["found"], strict=True)
                 )
@@ -192,6 +201,7 @@ def payload(view: Any) -> dict[str, Any]:
                 "coordinates": _b64(o.coordinates, "<f4"),
                 "drawn": int(o.coordinates.shape[0]),
                 "found": int(o.found),
+                **({} if o.shade is None else {"shade": _b64(o.shade, "<f4")}),
             }
             for o in view.overlays
         ],
@@ -347,6 +357,8 @@ def page(
         "background": _background(),
         "camera": CAMERA,
         "line_width": LINE_WIDTH,
+        "shade_range": list(SHADE_RANGE),
+        "shade_steps": SHADE_STEPS,
         "selected": selected,
     }
     out.append(
@@ -581,14 +593,23 @@ def _stats_table(stats: dict[str, Any]) -> str:
 
 def _viewer(hidden: bool = False) -> str:
     """The viewer's markup (one per page; viewer.js moves it to the chosen file)."""
+    import numpy as np
+
     from meshcheck.report.palette import OVERLAY_STYLE, SHELL_COLOURS, hex_colour
+    from meshcheck.report.raster import shade_of
 
     toggles = []
     for name, (rgb, mark, label) in OVERLAY_STYLE.items():
+        swatch = _swatch(mark, hex_colour(rgb))
+        if name == "thin":  # drawn in shades of its thickness: the swatch's stripes too
+            steps = (np.arange(6) * SHADE_STEPS // 6 + 0.5) / SHADE_STEPS
+            shades = [hex_colour((int(c[0]), int(c[1]), int(c[2]))) for c in shade_of(rgb, steps)]
+            swatch = _swatch(mark, hex_colour(rgb), shades)
+            label += ", darker where thinner"
         toggles.append(
             f'<label class="toggle" data-overlay="{name}" hidden>'
             f'<input type="checkbox" checked data-overlay="{name}"> '
-            f"{_swatch(mark, hex_colour(rgb))} <span>{esc(label)}</span> "
+            f"{swatch} <span>{esc(label)}</span> "
             f'<span class="count" data-count="{name}"></span></label>'
         )
     shells = "".join(
@@ -613,8 +634,9 @@ def _viewer(hidden: bool = False) -> str:
     )
 
 
-def _swatch(mark: str, colour: str) -> str:
-    """A 28×14 SVG of a class's mark in its colour (the legend reads without colour too)."""
+def _swatch(mark: str, colour: str, shades: list[str] | None = None) -> str:
+    """A 28×14 SVG of a class's mark in its colour (the legend reads without colour too);
+    `shades`, for a striped face, colour its six stripes from left to right."""
     body = {
         "solid line": f'<line x1="1" y1="7" x2="27" y2="7" stroke="{colour}" stroke-width="3"/>',
         "dashed line": (
@@ -634,7 +656,12 @@ def _swatch(mark: str, colour: str) -> str:
         "striped face": (
             f'<rect x="1" y="1" width="26" height="12" fill="#d8d8d8"/><g stroke="{colour}" '
             'stroke-width="2">'
-            + "".join(f'<line x1="{x}" y1="1" x2="{x}" y2="13"/>' for x in range(3, 27, 4))
+            + "".join(
+                f'<line x1="{x}" y1="1" x2="{x}" y2="13"'
+                + (f' stroke="{shades[k]}"' if shades else "")
+                + "/>"
+                for k, x in enumerate(range(3, 27, 4))
+            )
             + '</g><rect x="1" y="1" width="26" height="12" fill="none" stroke="#666"/>'
         ),
         "banded face": (

@@ -306,7 +306,9 @@ def _render(view: DefectView, camera: Camera, overlays: bool) -> Picture:
     if overlays:
         canvas = _Canvas(rgb, label, width, height)
         for overlay in sorted(view.overlays, key=lambda o: _DRAW_ORDER.index(o.name)):
-            _draw_overlay(canvas, overlay.name, overlay.coordinates, camera, surface_t)
+            _draw_overlay(
+                canvas, overlay.name, overlay.coordinates, camera, surface_t, overlay.shade
+            )
         _draw_legend(canvas, view)
         canvas.finish()
     return Picture(
@@ -475,21 +477,49 @@ class _Canvas:
     width: int
     height: int
     colours: dict[int, tuple[int, int, int]] = field(default_factory=dict)
+    #: pixels painted a colour of their own (a shade of their label's), and that colour
+    own: np.ndarray | None = None
+    own_rgb: np.ndarray | None = None
 
-    def paint(self, cols: np.ndarray, rows: np.ndarray, colour: tuple[int, int, int], lab: int):
-        """Label the pixels (later paint wins); `finish` gives them their colours."""
+    def paint(
+        self,
+        cols: np.ndarray,
+        rows: np.ndarray,
+        colour: tuple[int, int, int],
+        lab: int,
+        shades: np.ndarray | None = None,
+    ) -> None:
+        """Label the pixels (later paint wins); `finish` gives them their colours: the
+        label's, or with `shades` ((n, 3) uint8, one per pixel) each pixel its own."""
         keep = (cols >= 0) & (cols < self.width) & (rows >= 0) & (rows < self.height)
-        self.label[rows[keep] * self.width + cols[keep]] = lab
+        at = rows[keep] * self.width + cols[keep]
+        self.label[at] = lab
         self.colours[lab] = colour
+        if shades is not None:
+            if self.own is None:
+                self.own = np.zeros(self.label.shape[0], dtype=bool)
+                self.own_rgb = np.zeros((self.label.shape[0], 3), dtype=np.uint8)
+            self.own[at] = True
+            self.own_rgb[at] = shades[keep]  # type: ignore[index]
+        elif self.own is not None:
+            self.own[at] = False
 
     def finish(self) -> None:
-        """Colour every painted pixel by its final label (one pass per label, not per paint)."""
+        """Colour every painted pixel by its final label (one pass per label, not per
+        paint), then the shaded pixels by their own colours."""
         for lab, colour in sorted(self.colours.items()):
             self.rgb[self.label == lab] = colour
+        if self.own is not None and self.own_rgb is not None:
+            self.rgb[self.own] = self.own_rgb[self.own]
 
 
 def _draw_overlay(
-    canvas: _Canvas, name: str, coordinates: np.ndarray, camera: Camera, surface_t: np.ndarray
+    canvas: _Canvas,
+    name: str,
+    coordinates: np.ndarray,
+    camera: Camera,
+    surface_t: np.ndarray,
+    shade: np.ndarray | None = None,
 ) -> None:
     colour = OVERLAY_STYLE[name][0]
     lab = CLASS_LABEL[name]
@@ -501,7 +531,8 @@ def _draw_overlay(
     elif name == "pinch":
         _draw_points(canvas, coords.reshape(-1, 3), camera, surface_t, colour, lab)
     else:
-        _draw_faces(canvas, coords.reshape(-1, 3, 3), camera, surface_t, colour, lab, name)
+        faces = coords.reshape(-1, 3, 3)
+        _draw_faces(canvas, faces, camera, surface_t, colour, lab, name, shade)
 
 
 def _visible(
@@ -619,20 +650,43 @@ def _draw_faces(
     colour: tuple[int, int, int],
     lab: int,
     name: str,
+    shade: np.ndarray | None = None,
 ) -> None:
     """The faces rasterized on their own, then a pattern where they are not behind the
-    surface: diagonal stripes (faces to flip) or a grid of dots (self-intersecting faces)."""
+    surface: diagonal stripes (faces to flip) or a grid of dots (self-intersecting faces).
+    With `shade` (one value in [0, 1] per face) each face's pattern takes its own shade of the
+    colour (`shade_of`)."""
     keys = np.full(camera.width * camera.height, _EMPTY, dtype=np.int64)
     for start in range(0, faces.shape[0], _TRIANGLE_CHUNK):
         chunk = faces[start : start + _TRIANGLE_CHUNK]
         x, y, t = camera.project(chunk.reshape(-1, 3))
-        _rasterize(x.reshape(-1, 3), y.reshape(-1, 3), t.reshape(-1, 3), 0, camera, keys)
+        _rasterize(x.reshape(-1, 3), y.reshape(-1, 3), t.reshape(-1, 3), start, camera, keys)
     at = np.flatnonzero(keys != _EMPTY)
     depth = (keys[at] >> 32) / _DEPTH_STEPS
-    at = at[depth <= surface_t[at] + camera.bias]
+    front = depth <= surface_t[at] + camera.bias
+    at, face = at[front], (keys[at] & 0xFFFFFFFF)[front]
     cols, rows = at % camera.width, at // camera.width
     mark = _face_mark(name, cols, rows)
-    canvas.paint(cols[mark], rows[mark], colour, lab)
+    shades = None if shade is None else shade_of(colour, np.asarray(shade)[face[mark]])
+    canvas.paint(cols[mark], rows[mark], colour, lab, shades)
+
+
+#: a shaded class's colour at the thinnest (a fraction of it) and at the limit (all of it)
+SHADE_RANGE = (0.4, 1.0)
+#: the shades a shaded class is drawn in: values in [0, 1] fall into this many steps
+SHADE_STEPS = 4
+
+
+def shade_of(colour: tuple[int, int, int], value: np.ndarray) -> np.ndarray:
+    """(n, 3) uint8: `colour` darkened for small values (a thin wall's thickness as a fraction
+    of the minimum wall: thinner is darker), in SHADE_STEPS steps from SHADE_RANGE[0] of the
+    colour (value 0) to all of it (value 1)."""
+    step = np.clip(np.floor(np.nan_to_num(value) * SHADE_STEPS), 0, SHADE_STEPS - 1)
+    low, high = SHADE_RANGE
+    factor = low + (high - low) * step / (SHADE_STEPS - 1)
+    return np.floor(np.asarray(colour, np.float64)[None, :] * factor[:, None] + 0.5).astype(
+        np.uint8
+    )
 
 
 def _face_mark(name: str, cols: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -682,12 +736,21 @@ def _draw_legend(canvas: _Canvas, view: DefectView) -> None:
         lab = CLASS_LABEL[name]
         y0 = top + k * _ROW
         cols, rows = _swatch(name)
-        canvas.paint(cols + left, rows + y0, colour, lab)
+        shades = None
+        if name == "thin" and overlay_shaded(view, name):  # its shades, thinnest at the left
+            shades = shade_of(colour, (cols + 0.5) / _SWATCH)
+        canvas.paint(cols + left, rows + y0, colour, lab, shades)
         overlay = view.overlay(name)
         if overlay is not None and overlay.coordinates.shape[0] < overlay.found:
             text += f" - {overlay.coordinates.shape[0]} of {overlay.found} drawn"
         tc, tr = text_pixels(text)
         canvas.paint(tc + left + _SWATCH + 6, tr + y0 + 3, INK, LEGEND_TEXT_LABEL)
+
+
+def overlay_shaded(view: DefectView, name: str) -> bool:
+    """Whether the class `name` is drawn in shades (thin walls with their thickness)."""
+    overlay = view.overlay(name)
+    return overlay is not None and overlay.shade is not None
 
 
 def _swatch(name: str) -> tuple[np.ndarray, np.ndarray]:

@@ -41,12 +41,15 @@ OVERLAY_CODES: dict[str, tuple[str, ...]] = {
 @dataclass(frozen=True)
 class Overlay:
     """One defect class drawn exactly: `kind` "lines" (n, 2, 3), "points" (n, 3) or
-    "triangles" (n, 3, 3) float32 coordinates; `found` is the count before any cap."""
+    "triangles" (n, 3, 3) float32 coordinates; `found` is the count before any cap. `shade`,
+    for thin walls, is each triangle's wall thickness as a fraction of the minimum wall (n,)
+    float32 in [0, 1]: the pictures draw thinner walls darker."""
 
     name: str
     kind: str
     coordinates: np.ndarray
     found: int
+    shade: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -109,7 +112,7 @@ def view_of(report: FileReport, ctx: Any, display_triangles: int = DISPLAY_TRIAN
         _points("pinch", points[np.flatnonzero(topo.pinch_vertices)]),
         _triangles("flip", points, faces[_faces_to_flip(ctx)]),
         _triangles("crossing", *_crossing_triangles(ctx, points, faces)),
-        _triangles("thin", *_print_triangles(ctx, points, faces, "thin_faces")),
+        _triangles("thin", *_print_triangles(ctx, points, faces, "thin_faces"), _thin_shade(ctx)),
         _triangles("overhang", *_print_triangles(ctx, points, faces, "overhang_faces")),
     )
     full = int(faces.shape[0])
@@ -157,7 +160,9 @@ def _crossing_triangles(ctx: Any, points: np.ndarray, faces: np.ndarray) -> tupl
     return np.asarray(ctx.mesh.vertices, dtype=np.float64), triangles
 
 
-def _print_triangles(ctx: Any, points: np.ndarray, faces: np.ndarray, which: str) -> tuple:
+def _print_triangles(
+    ctx: Any, points: np.ndarray, faces: np.ndarray, which: str
+) -> tuple[np.ndarray, np.ndarray]:
     """(points, triangles) of the measured faces print readiness found (`which`: the
     `PrintReadiness` field, thin or overhanging faces); none when it did not run."""
     printing = (ctx.cache or {}).get("print")
@@ -170,6 +175,19 @@ def _print_triangles(ctx: Any, points: np.ndarray, faces: np.ndarray, which: str
     return np.asarray(ctx.mesh.vertices, dtype=np.float64), triangles
 
 
+def _thin_shade(ctx: Any) -> np.ndarray | None:
+    """Each thin face's wall thickness as a fraction of the minimum wall, one per triangle
+    of `_print_triangles(…, "thin_faces")`, in its order."""
+    printing = (ctx.cache or {}).get("print")
+    profile = ctx.options.print_profile
+    min_wall = getattr(profile, "min_wall", None)
+    if printing is None or printing.thickness is None or not min_wall:
+        return None
+    ids = np.asarray(printing.thin_faces, dtype=np.int64)
+    fraction = np.clip(np.nan_to_num(printing.thickness[ids] / min_wall), 0.0, 1.0)
+    return fraction.astype(np.float32)
+
+
 def _lines(name: str, points: np.ndarray, edges: np.ndarray) -> Overlay:
     kept = edges[:MAX_OVERLAY]
     return Overlay(name, "lines", points[kept].astype(np.float32), int(edges.shape[0]))
@@ -179,9 +197,16 @@ def _points(name: str, at: np.ndarray) -> Overlay:
     return Overlay(name, "points", at[:MAX_OVERLAY].astype(np.float32), int(at.shape[0]))
 
 
-def _triangles(name: str, points: np.ndarray, triangles: np.ndarray) -> Overlay:
+def _triangles(
+    name: str, points: np.ndarray, triangles: np.ndarray, shade: np.ndarray | None = None
+) -> Overlay:
     kept = triangles[:MAX_OVERLAY]
-    return Overlay(name, "triangles", points[kept].astype(np.float32), int(triangles.shape[0]))
+    if shade is not None and shade.shape[0] != triangles.shape[0]:
+        shade = None  # (not one value per triangle: drawn plain rather than wrongly)
+    return Overlay(
+        name, "triangles", points[kept].astype(np.float32), int(triangles.shape[0]),
+        None if shade is None else shade[:MAX_OVERLAY],
+    )  # fmt: skip
 
 
 def reduce_for_display(

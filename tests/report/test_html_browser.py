@@ -117,8 +117,14 @@ def red_mask(image: np.ndarray) -> np.ndarray:
     return (r >= 170) & (g <= 100) & (b <= 100)
 
 
-def write_page(tmp_path: Path, paths: list[str], name: str = "report.html", **kw) -> Path:
-    options = CheckOptions()
+def write_page(
+    tmp_path: Path,
+    paths: list[str],
+    name: str = "report.html",
+    options: CheckOptions | None = None,
+    **kw,
+) -> Path:
+    options = options or CheckOptions()
     reports = [check_path(p, options) for p in paths]
     page = tmp_path / name
     text = html.render(reports, options, summarize(reports, options.fail_severity), **kw)
@@ -215,6 +221,28 @@ def test_viewer_draws_open_box_with_red_where_the_hole_projects(tmp_path: Path) 
         s = np.clip(((np.array([x, y]) - a) * ab).sum(1) / (ab * ab).sum(1), 0, 1)
         far += np.min(np.linalg.norm(a + ab * s[:, None] - [x, y], axis=1)) > 4
     assert far == 0
+
+
+def test_thin_walls_are_drawn_in_the_shade_of_their_thickness(tmp_path: Path) -> None:
+    """The 0.5 mm plate against fdm-0.4's 0.8 mm wall (0.625 of it) is striped in the third
+    of four shades, 80 % of the thin colour (as the PNG pictures draw it), never in the plain
+    colour."""
+    from meshcheck.report.palette import OVERLAY_STYLE
+
+    options = CheckOptions(printer="fdm-0.4")
+    page = write_page(tmp_path, [str(FIXTURES / "thin_plate.stl")], options=options)
+    attrs = dump_dom(page, tmp_path)
+    assert attrs.get("data-meshcheck-viewer") == "ready", attrs.get("data-meshcheck-viewer")
+    image = screenshot(page, tmp_path)
+    x0, y0, w, h = canvas_box(attrs)
+    canvas = image[y0 : y0 + h, x0 : x0 + w].astype(int)
+    plain = np.array(OVERLAY_STYLE["thin"][0])
+
+    def near(colour: np.ndarray) -> int:
+        return int(np.all(np.abs(canvas - colour) <= 4, axis=2).sum())
+
+    assert near(np.floor(plain * 0.8 + 0.5)) > 200
+    assert near(plain) == 0
 
 
 def test_closed_cube_has_no_red(tmp_path: Path) -> None:

@@ -516,4 +516,12 @@ def test_print_readiness_is_drawn_when_a_printer_is_given(
     legend_top = 300 - raster._legend_height(view, 400, 300)
     assert mask[:legend_top].sum() > 20  # on the model, not only the legend
     assert mask[legend_top:].any()  # and in the legend
-    assert (picture.rgb[mask] == OVERLAY_STYLE[name][0]).all()
+    colour = OVERLAY_STYLE[name][0]
+    model, legend = picture.rgb[:legend_top][mask[:legend_top]], picture.rgb[legend_top:]
+    if name == "overhang":
+        assert (picture.rgb[mask] == colour).all()
+    else:  # thin walls in the shade of their thickness: the plate's 0.5 of 0.8 mm is 0.625,
+        # the third of four steps from 40 % to all of the colour: 80 %
+        assert (model == np.floor(np.array(colour) * 0.8 + 0.5)).all()
+        shades = {tuple(c) for c in legend[mask[legend_top:]]}
+        assert shades == {tuple(np.floor(np.array(colour) * f + 0.5)) for f in (0.4, 0.6, 0.8, 1)}

@@ -429,16 +429,42 @@
     ],
   };
 
-  function patternMaterial(kind, colour, extra) {
+  // a shaded class (thin walls): each triangle's value in [0, 1] (its thickness as a fraction
+  // of the minimum wall) darkens its colour in SHADE_STEPS steps, as the PNG pictures do
+  var SHADED_VERTEX = [
+    "attribute float shade;",
+    "varying float vShade;",
+    "void main() {",
+    "  vShade = shade;",
+    "  gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);",
+    "}",
+  ].join("\n");
+  var SHADED_STRIPED = [
+    "uniform vec3 colour;",
+    "uniform float ratio;",
+    "uniform vec2 shadeRange;",
+    "uniform float shadeSteps;",
+    "varying float vShade;",
+    "void main() {",
+    "  if (mod(gl_FragCoord.x, 6.0 * ratio) >= 2.0 * ratio) discard;",
+    "  float step = clamp(floor(vShade * shadeSteps), 0.0, shadeSteps - 1.0);",
+    "  float f = shadeRange.x + (shadeRange.y - shadeRange.x) * step / (shadeSteps - 1.0);",
+    "  gl_FragColor = vec4(colour * f, 1.0);",
+    "}",
+  ].join("\n");
+
+  function patternMaterial(kind, colour, extra, shaded) {
     var ratio = renderer.getPixelRatio();
     var material = new THREE.ShaderMaterial({
       uniforms: {
         colour: { value: rgb(colour) },
         ratio: { value: ratio },
         pointSize: { value: 13 },
+        shadeRange: { value: new THREE.Vector2(config.shade_range[0], config.shade_range[1]) },
+        shadeSteps: { value: config.shade_steps },
       },
-      vertexShader: VERTEX,
-      fragmentShader: FRAGMENT[kind].join("\n"),
+      vertexShader: shaded ? SHADED_VERTEX : VERTEX,
+      fragmentShader: shaded ? SHADED_STRIPED : FRAGMENT[kind].join("\n"),
       side: THREE.DoubleSide,
     });
     Object.keys(extra || {}).forEach(function (k) {
@@ -500,7 +526,16 @@
       var kind = { "dotted face": "dotted", "striped face": "striped", "banded face": "banded" }[
         style.mark
       ] || "hatched";
-      object = new THREE.Mesh(tg, patternMaterial(kind, style.rgb));
+      var shade = overlay.shade ? decode(overlay.shade, Float32Array) : null;
+      var shaded = !!shade && kind === "striped" && shade.length * 9 === coordinates.length;
+      if (shaded) {
+        var perVertex = new Float32Array(shade.length * 3);
+        for (var s = 0; s < shade.length; s++) {
+          perVertex[3 * s] = perVertex[3 * s + 1] = perVertex[3 * s + 2] = shade[s];
+        }
+        tg.setAttribute("shade", new THREE.BufferAttribute(perVertex, 1));
+      }
+      object = new THREE.Mesh(tg, patternMaterial(kind, style.rgb, null, shaded));
     }
     overlayObjects[overlay.name] = add(object, order);
     overlayBoxes[overlay.name] = boxOf(coordinates);
