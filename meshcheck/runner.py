@@ -19,13 +19,18 @@ from meshcheck.options import CheckOptions
 
 
 @dataclass
-class _Clock:
-    enabled: bool
+class _Run:
+    """How one analysis runs: the threads it may use (`threads`, from the run plan: with two
+    or more the self-intersection test of a big triangle mesh runs beside the topology) and
+    the clock of its stages (kept when `timings`)."""
+
+    timings: bool
+    threads: int = 1
     marks: dict[str, float] = field(default_factory=dict)
     last: float = field(default_factory=time.perf_counter)
 
     def lap(self, stage: str) -> None:
-        if self.enabled:
+        if self.timings:
             now = time.perf_counter()
             self.marks[stage] = round(now - self.last, 6)
             self.last = now
@@ -56,11 +61,13 @@ def error_report(
 Keep = Callable[[FileReport, Any], None]
 
 
-def check_path(path: str, options: CheckOptions, keep: Keep | None = None) -> FileReport:
+def check_path(
+    path: str, options: CheckOptions, keep: Keep | None = None, threads: int = 1
+) -> FileReport:
     """Analyse one file; every failure becomes an error record, never an exception. `keep`
     is given the report and its analysis (a container's build, before its objects are
-    analysed one by one); it must not raise."""
-    return guarded(path, options, lambda: analyse_file(path, options, keep=keep))
+    analysed one by one); it must not raise. `threads`: how many the analysis may use."""
+    return guarded(path, options, lambda: analyse_file(path, options, keep=keep, threads=threads))
 
 
 def check_bytes(path: str, data: bytes, options: CheckOptions) -> FileReport:
@@ -89,13 +96,18 @@ def guarded(path: str, options: CheckOptions, analyse: Callable[[], FileReport])
 
 
 def analyse_file(
-    path: str, options: CheckOptions, data: bytes | None = None, keep: Keep | None = None
+    path: str,
+    options: CheckOptions,
+    data: bytes | None = None,
+    keep: Keep | None = None,
+    threads: int = 1,
 ) -> FileReport:
-    """Read (or take `data` as the contents of `path`) and analyse one file; raises
-    MeshReadError for a file it cannot read (`guarded` turns that into a record)."""
+    """Read (or take `data` as the contents of `path`) and analyse one file, on up to
+    `threads` threads; raises MeshReadError for a file it cannot read (`guarded` turns that
+    into a record)."""
     from meshcheck.io import load, load_bytes
 
-    clock = _Clock(options.timings)
+    clock = _Run(options.timings, max(1, int(threads)))
     if data is None:
         mesh = load(path, options.max_file_size, options.max_faces)
     else:
@@ -186,7 +198,7 @@ def _object_analysis(
         vertex_normals=normals,
         source=replace(mesh.source, notes=(), polygons=obj.n_faces, polygon_sizes={3: obj.n_faces}),
     )
-    report = _analyse_mesh(path, options, alone, _Clock(False))
+    report = _analyse_mesh(path, options, alone, _Run(False))
     record = {
         "name": obj.name,
         "id": obj.ident,
@@ -263,7 +275,7 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
         tri, analysed, file_vertex = _reorder(mesh, tri, analysed, file_vertex)
         clock.lap("reorder")
     points = mesh.vertices[file_vertex]  # welded positions: one copy for every pass below
-    early = _early_crossings(points, tri, options)
+    early = _early_crossings(points, tri, options, clock.threads)
     topo = topology.build(tri, welded.n_welded)
     # "earlier" means earlier in the file; `analysed` holds each face's file position
     duplicate = topology.repeated_faces(tri, topo.twin_candidates, analysed)
@@ -316,21 +328,19 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
     return ctx
 
 
-#: analysis threads one file may use (the CLI sets it from `-j` when it checks one file);
-#: with 2 or more, the self-intersection test of a big triangle mesh runs beside the topology
-THREADS = 1
-#: triangles from which that is worth a thread
+#: triangles from which the self-intersection test is worth a thread of its own (when the run
+#: plan gives the analysis two or more)
 THREADED_MIN_FACES = 100_000
 
 
-def _early_crossings(points: Any, triangles: Any, options: CheckOptions) -> Any:
+def _early_crossings(points: Any, triangles: Any, options: CheckOptions, threads: int) -> Any:
     """The self-intersection test started in a second thread (its kernels and numpy release
     the GIL) while topology and geometry run, or None where it is not worth it. Its answer is
     used unless the file has repeated faces, which the count must know of first (rare): then
     the test runs again, after the topology, exactly as without the thread."""
     import numpy as np
 
-    if THREADS < 2 or triangles.shape[0] < THREADED_MIN_FACES or not options.self_intersections:
+    if threads < 2 or triangles.shape[0] < THREADED_MIN_FACES or not options.self_intersections:
         return None
     if not np.isfinite(points).all():
         return None
@@ -508,8 +518,8 @@ def inspect(path: str, options: CheckOptions) -> tuple[FileReport, Any]:
     from meshcheck.io import load
 
     mesh = load(path, options.max_file_size, options.max_faces)
-    ctx = _context(path, options, mesh, _Clock(False))
-    report = _with_objects(_checked(ctx, _Clock(False)), path, options, mesh)
+    ctx = _context(path, options, mesh, _Run(False))
+    report = _with_objects(_checked(ctx, _Run(False)), path, options, mesh)
     return report, ctx
 
 

@@ -455,7 +455,7 @@ def _helper_main(tasks: Any, results: Any, parent: int, memory_limit: int) -> No
 
     prepare_worker(memory_limit)  # as a local worker
     threading.Thread(target=_leave_with, args=(parent,), daemon=True).start()
-    from meshcheck.batch.work import check_one
+    from meshcheck.batch.work import RunPlan, check_one
 
     results.send("ready")
     while tasks.poll(_IDLE_EXIT):
@@ -463,7 +463,10 @@ def _helper_main(tasks: Any, results: Any, parent: int, memory_limit: int) -> No
             path, options, cache_dir = tasks.recv()
         except (EOFError, OSError):
             return
-        results.send(check_one(path, options, cache_dir, memory_limit))
+        # a cluster's files keep no pictures: the page reads their reports (or its own
+        # analysis), not folders on the helpers' machines
+        plan = RunPlan(cache_dir=cache_dir, memory_limit=memory_limit)
+        results.send(check_one(path, options, plan))
 
 
 def _leave_with(parent: int) -> None:

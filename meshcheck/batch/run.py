@@ -15,10 +15,11 @@ import os
 import signal
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+from meshcheck.batch.work import RunPlan
 from meshcheck.options import CheckOptions
 
 
@@ -58,15 +59,10 @@ def prepare_worker(memory_limit: int) -> None:
 
 
 def _worker_main(
-    conn: Connection,
-    memory_limit: int,
-    cache_dir: str | None,
-    supervisor: int,
-    not_ours: Sequence[Connection] = (),
-    threads: int = 1,
+    conn: Connection, plan: RunPlan, supervisor: int, not_ours: Sequence[Connection] = ()
 ) -> None:
-    """Worker loop: receive (index, path, options), send (index, report dict). `threads`:
-    analysis threads per file (more than one only when the batch is one file)."""
+    """Worker loop: receive (index, path, options), send (index, report dict), each file
+    analysed as the run's `plan` says."""
     from meshcheck.batch.lifetime import die_with_parent
 
     # the supervisor's ends of this and every other worker's pipe came with the fork: close
@@ -80,13 +76,11 @@ def _worker_main(
     # a crash of this worker is the supervisor's MC014 record, not a C-level dump on the
     # user's terminal (faulthandler is on when a test runner or -X faulthandler forked us)
     faulthandler.disable()
-    prepare_worker(memory_limit)
+    prepare_worker(plan.memory_limit)
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_DFL)
-    import meshcheck.runner
     from meshcheck.batch.work import check_one
 
-    meshcheck.runner.THREADS = threads
     while True:
         try:
             message = conn.recv()
@@ -95,7 +89,7 @@ def _worker_main(
         if message is None:
             return
         index, path, options = message
-        conn.send((index, check_one(path, options, cache_dir, memory_limit)))
+        conn.send((index, check_one(path, options, plan)))
 
 
 def _context():
@@ -113,14 +107,16 @@ def run_batch(
     options_for: Callable[[str], CheckOptions],
     jobs: int,
     timeout: float | None,
-    memory_limit: int = 0,
-    cache_dir: str | None = None,
+    plan: RunPlan | None = None,
     progress: Callable[[Any], None] | None = None,
     on_result: Callable[[int, Any], None] | None = None,
 ) -> list[Any]:
-    """Analyse `paths` on `jobs` workers; returns FileReports in input order."""
+    """Analyse `paths` on `jobs` workers, each file as `plan` says (its memory limit, cache
+    and picture folders); returns FileReports in input order. One file alone may use the
+    cores the run is allowed (-j) as threads within it."""
     from meshcheck.runner import error_report
 
+    plan = replace(plan or RunPlan(), threads=jobs if len(paths) == 1 else 1)
     ctx = _context()
     if len(paths) >= PRELOAD_FILES and ctx.get_start_method() == "fork":
         from meshcheck.core import self_intersections
@@ -134,9 +130,7 @@ def run_batch(
     def spawn() -> _Worker:
         parent, child = ctx.Pipe()
         not_ours = [parent, *(w.conn for w in workers)]
-        # one file alone may use the cores the run is allowed (-j) as threads within it
-        threads = jobs if len(paths) == 1 else 1
-        args = (child, memory_limit, cache_dir, os.getpid(), not_ours, threads)
+        args = (child, plan, os.getpid(), not_ours)
         process = ctx.Process(target=_worker_main, args=args)
         process.daemon = True
         process.start()

@@ -3,54 +3,65 @@ pictures of the run's own analysis kept for the report.
 
 Why here and not in the runner: the runner is the analysis of one file and knows nothing of
 caches or pictures (issue 26: the layers point down). A batch worker, a Dask helper and the
-single-file path all call `check_one`.
+single-file path all call `check_one` with the run's `RunPlan`.
 
-Pictures: `--format html` (and the HTML report's thumbnails) name private folders in
-`VIEW_DIR_ENV` / `meshcheck.report.thumbnails.THUMBNAIL_DIR_ENV` before the workers start
-(spawned workers see them too); each analysis then also leaves its file's DefectView and
-thumbnail there, so the page draws the run's own analysis instead of reading and analysing
-every file a second time. The cache is not read then.
+Pictures: `--format html` (and `--thumbnails`) name private folders in the plan before the
+workers start; each analysis then also leaves its file's DefectView and thumbnail there, so
+the page draws the run's own analysis instead of reading and analysing every file a second
+time. The cache is not read then.
 """
 
 from __future__ import annotations
 
 import contextlib
-import os
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 from meshcheck.model import FileReport
 from meshcheck.options import CheckOptions
 
-#: the folder (an environment variable) where each analysis leaves its HTML view
-VIEW_DIR_ENV = "MESHCHECK_VIEW_DIR"
+
+@dataclass(frozen=True)
+class RunPlan:
+    """How a run analyses each file, fixed before any worker starts and handed to each
+    (pickled to a spawned worker or a Dask helper): no environment variable or module global
+    carries any of it."""
+
+    #: the result cache's folder (None: no cache)
+    cache_dir: str | None = None
+    #: the worker's --max-memory in bytes (0: none): a file whose header declares more
+    #: triangles than fit is refused up front (MC008, `batch.memory`)
+    memory_limit: int = 0
+    #: threads one file's analysis may use (more than one when the run is one file)
+    threads: int = 1
+    #: where each analysis leaves its HTML view (`--format html`), if anywhere
+    view_dir: str | None = None
+    #: where each analysis leaves its thumbnail (`--thumbnails DIR`), if anywhere
+    thumbnail_dir: str | None = None
 
 
-def check_one(
-    path: str, options: CheckOptions, cache_dir: str | None = None, memory_limit: int = 0
-) -> FileReport:
-    """Analyse one file; every failure becomes an error record, never an exception. With
-    `cache_dir`, a report for the same bytes, meshcheck version and options is reused; with
-    `memory_limit` (the worker's --max-memory), a file whose header declares more triangles
-    than fit is refused up front (MC008, `batch.memory`)."""
+def check_one(path: str, options: CheckOptions, plan: RunPlan = RunPlan()) -> FileReport:
+    """Analyse one file as `plan` says; every failure becomes an error record, never an
+    exception. With a cache folder, a report for the same bytes, meshcheck version and
+    options is reused (unless the plan keeps pictures of this very analysis)."""
     from meshcheck import runner
     from meshcheck.batch import memory
-    from meshcheck.report.thumbnails import THUMBNAIL_DIR_ENV
 
-    too_big = memory.refusal(path, memory_limit)
+    too_big = memory.refusal(path, plan.memory_limit)
     if too_big is not None:  # said up front, from the header, not after a MemoryError
         return runner.error_report(path, "MC008", too_big, options)
 
-    views, thumbs = os.environ.get(VIEW_DIR_ENV), os.environ.get(THUMBNAIL_DIR_ENV)
+    views, thumbs = plan.view_dir, plan.thumbnail_dir
     if views or thumbs:  # pictures from this very analysis: the cache is not read
 
         def keep(report: FileReport, ctx: Any) -> None:
             keep_pictures(views, thumbs, report, ctx)
 
-        return runner.check_path(path, options, keep=keep)
-    if cache_dir is None:
-        return runner.check_path(path, options)
-    return runner.guarded(path, options, lambda: _cached(path, options, cache_dir))
+        return runner.check_path(path, options, keep=keep, threads=plan.threads)
+    if plan.cache_dir is None:
+        return runner.check_path(path, options, threads=plan.threads)
+    cache_dir = plan.cache_dir
+    return runner.guarded(path, options, lambda: _cached(path, options, cache_dir, plan.threads))
 
 
 def keep_pictures(views: str | None, thumbs: str | None, report: FileReport, ctx: Any) -> None:
@@ -69,7 +80,7 @@ def keep_pictures(views: str | None, thumbs: str | None, report: FileReport, ctx
             keep_thumbnail(thumbs, report, ctx)
 
 
-def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
+def _cached(path: str, options: CheckOptions, cache_dir: str, threads: int) -> FileReport:
     from meshcheck import runner
     from meshcheck.batch import cache
     from meshcheck.io import read_bytes, reader_for
@@ -83,7 +94,7 @@ def _cached(path: str, options: CheckOptions, cache_dir: str) -> FileReport:
             return replace(FileReport.from_dict(hit), path=path)
         except (KeyError, TypeError, ValueError):
             pass  # a corrupt entry is ignored, then overwritten
-    report = runner.analyse_file(path, options, data)
+    report = runner.analyse_file(path, options, data, threads=threads)
     if report.error is None or report.error["code"] != "MC090":
         cache.put(cache_dir, entry, replace(report, timings=None).to_dict())
     return report

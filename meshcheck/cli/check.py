@@ -14,6 +14,7 @@ from typing import Any
 
 import click
 
+from meshcheck.batch.work import RunPlan
 from meshcheck.cli import params
 from meshcheck.cli.output import (
     JsonlStream,
@@ -171,61 +172,46 @@ def check(**flags: Any) -> None:
     known = _known_baseline(args.baseline)
     stream_out = args.fmt == "jsonl" and not args.output and not args.write_baseline
     stream = JsonlStream(known) if stream_out else None
-    with _views_kept(args.fmt) as views, _thumbnails_kept(args.thumbnails):
-        reports = _run(files, options, config, settings, args, stream)
+    with _views_kept(args.fmt) as views, _thumbnails_kept(args.thumbnails) as thumbs:
+        plan = RunPlan(
+            cache_dir=settings.cache_dir,
+            memory_limit=settings.max_memory,
+            view_dir=views,
+            thumbnail_dir=thumbs,
+        )
+        reports = _run(files, options, config, settings, args, stream, plan)
         reports = _with_unreadable(reports, unreadable, options, stream)
         _emit(reports, options, config, args, known, stream, views)
 
 
 @contextlib.contextmanager
-def _thumbnails_kept(folder: str | None) -> Iterator[None]:
-    """For `--thumbnails DIR`: the folder made, and named to the workers for the run."""
+def _thumbnails_kept(folder: str | None) -> Iterator[str | None]:
+    """For `--thumbnails DIR`: the folder made; its absolute path for the run plan."""
     if not folder:
-        yield
+        yield None
         return
-    from meshcheck.report.thumbnails import THUMBNAIL_DIR_ENV
-
     try:
         os.makedirs(folder, exist_ok=True)
     except OSError as error:
         raise click.UsageError(f"--thumbnails {folder}: {error.strerror}") from None
-    with _environment(THUMBNAIL_DIR_ENV, os.path.abspath(folder)):
-        yield
+    yield os.path.abspath(folder)
 
 
 @contextlib.contextmanager
 def _views_kept(fmt: str) -> Iterator[str | None]:
-    """For `--format html`: a private folder the workers leave each file's view in (see
-    `meshcheck.batch.work.VIEW_DIR_ENV`), removed with everything in it after the report."""
+    """For `--format html`: a private folder the workers leave each file's view in (the run
+    plan's `view_dir`), removed with everything in it after the report."""
     if fmt != "html":
         yield None
         return
     import shutil
     import tempfile
 
-    from meshcheck.batch.work import VIEW_DIR_ENV
-
     folder = tempfile.mkdtemp(prefix="meshcheck-views-")
     try:
-        with _environment(VIEW_DIR_ENV, folder):
-            yield folder
+        yield folder
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-
-
-@contextlib.contextmanager
-def _environment(name: str, value: str) -> Iterator[None]:
-    """`name=value` in the environment for the run (workers, forked or spawned, see it), as it
-    was afterwards."""
-    before = os.environ.get(name)
-    os.environ[name] = value
-    try:
-        yield
-    finally:
-        if before is None:
-            os.environ.pop(name, None)
-        else:
-            os.environ[name] = before
 
 
 def _config(args: CheckArgs) -> Any:
@@ -398,6 +384,7 @@ def _run(
     settings: RunSettings,
     args: CheckArgs,
     stream: JsonlStream | None,
+    plan: RunPlan,
 ) -> list[FileReport]:
     """The files on supervised workers; Ctrl-C, SIGTERM and SIGHUP stop the run with a summary
     of what finished and exit 128+signal."""
@@ -411,7 +398,7 @@ def _run(
         with terminate_as_interrupt():
             if settings.scheduler:
                 return _run_on_cluster(files, options_for, settings, on_result)
-            return _run_locally(files, options_for, settings, args.quiet, on_result)
+            return _run_locally(files, options_for, settings, plan, args.quiet, on_result)
     except (KeyboardInterrupt, Interrupted) as stop:
         from meshcheck.report import summarize
 
@@ -459,6 +446,7 @@ def _run_locally(
     files: list[str],
     options_for: Callable[[str], CheckOptions],
     settings: RunSettings,
+    plan: RunPlan,
     quiet: bool,
     on_result: Callable[[int, FileReport], None] | None,
 ) -> list[FileReport]:
@@ -479,8 +467,7 @@ def _run_locally(
             options_for,
             jobs=settings.jobs,
             timeout=settings.timeout or 60.0,
-            memory_limit=settings.max_memory,
-            cache_dir=settings.cache_dir,
+            plan=plan,
             progress=(lambda _report: bar.update(1)) if bar else None,
             on_result=on_result,
         )

@@ -10,10 +10,11 @@ came from a file, a path or a report is escaped (after `printable`, so bidirecti
 show as text too).
 
 The views come from the run's own analysis when the CLI asks the workers to leave them in a
-folder (`keep_view`, see `meshcheck.batch.work.VIEW_DIR_ENV`); otherwise (a cached report, a Dask
-run, a direct call) the formatter analyses the file again with `defect_view`. A folder of
-files is one page: a file list (verdict, codes) on the side, one file shown at a time, and a
-budget of display triangles shared by the page so a thousand files stay a sane size.
+folder (`keep_view`, the `view_dir` of the run plan, `meshcheck.batch.work.RunPlan`);
+otherwise (a cached report, a Dask run, a direct call) the formatter analyses the file again
+with `defect_view`. A folder of files is one page: a file list (verdict, codes) on the side,
+one file shown at a time, and a budget of display triangles shared by the page so a thousand
+files stay a sane size.
 """
 
 from __future__ import annotations

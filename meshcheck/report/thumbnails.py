@@ -1,8 +1,9 @@
 """`check --thumbnails DIR`: a small PNG of every file with its defects, from the run's own
 analysis, and the GitHub job summary that shows them.
 
-Each worker renders its file right after the checks (`keep_thumbnail`, called by the runner
-when `THUMBNAIL_DIR_ENV` names the folder), so a batch pays no second analysis. Names are stable
+Each worker renders its file right after the checks (`keep_thumbnail`, called by
+`batch.work.check_one` when the run plan names the folder), so a batch pays no second
+analysis. Names are stable
 and collision-free: the file's name made safe, then 10 hex digits of its absolute path's
 SHA-256 (`parts/box.stl` → `box.stl-3f2a…png`).
 
@@ -21,8 +22,6 @@ import re
 from collections.abc import Sequence
 from typing import Any
 
-#: the folder the workers write thumbnails into (set by the CLI around the run)
-THUMBNAIL_DIR_ENV = "MESHCHECK_THUMBNAIL_DIR"
 #: where that folder is published, for the GitHub job summary's images
 THUMBNAIL_URL_ENV = "MESHCHECK_THUMBNAILS_URL"
 WIDTH, HEIGHT = 320, 240

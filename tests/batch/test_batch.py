@@ -45,10 +45,10 @@ def test_a_crashing_file_becomes_an_mc014_record(tmp_path, monkeypatch) -> None:
     shutil.copy(FIXTURES / "torus.obj", folder / "crash.obj")
     real = meshcheck.runner.analyse_file
 
-    def analyse(path, options, data=None, keep=None):
+    def analyse(path, options, *args, **kwargs):
         if path.endswith("crash.obj"):
             os.kill(os.getpid(), signal.SIGSEGV)
-        return real(path, options, data, keep)
+        return real(path, options, *args, **kwargs)
 
     monkeypatch.setattr(meshcheck.runner, "analyse_file", analyse)
     code, out = run("check", "--format", "json", "--no-cache", "-j2", str(folder))
@@ -64,10 +64,10 @@ def test_a_slow_file_times_out_as_mc010(tmp_path, monkeypatch) -> None:
     shutil.copy(FIXTURES / "torus.obj", folder / "slow.obj")
     real = meshcheck.runner.analyse_file
 
-    def analyse(path, options, data=None, keep=None):
+    def analyse(path, options, *args, **kwargs):
         if path.endswith("slow.obj"):
             time.sleep(30)
-        return real(path, options, data, keep)
+        return real(path, options, *args, **kwargs)
 
     monkeypatch.setattr(meshcheck.runner, "analyse_file", analyse)
     code, out = run("check", "--format", "json", "--no-cache", "--timeout", "1", str(folder))
@@ -192,11 +192,11 @@ def test_ctrl_c_stops_workers_prints_a_partial_summary_and_exits_130(tmp_path) -
     script = (
         "import pathlib, time, meshcheck.runner as r\n"
         "real = r.analyse_file\n"
-        "def slow(path, options, data=None, keep=None):\n"
+        "def slow(path, options, *args, **kwargs):\n"
         "    if path.endswith('slow.obj'):\n"
         f"        pathlib.Path({str(marker)!r}).write_text('working')\n"
         "        time.sleep(120)\n"
-        "    return real(path, options, data, keep)\n"
+        "    return real(path, options, *args, **kwargs)\n"
         "r.analyse_file = slow\n"
         "from meshcheck.cli import main\n"
         "main()\n"
@@ -275,10 +275,10 @@ def test_a_crashing_worker_prints_no_fault_dump(tmp_path) -> None:
     script = (
         "import os, signal, meshcheck.runner as r\n"
         "real = r.analyse_file\n"
-        "def crash(path, options, data=None, keep=None):\n"
+        "def crash(path, options, *args, **kwargs):\n"
         "    if path.endswith('crash.obj'):\n"
         "        os.kill(os.getpid(), signal.SIGSEGV)\n"
-        "    return real(path, options, data, keep)\n"
+        "    return real(path, options, *args, **kwargs)\n"
         "r.analyse_file = crash\n"
         "from meshcheck.cli import main\n"
         "main()\n"
@@ -309,3 +309,30 @@ def test_a_batch_preloads_the_kernels_only_where_they_were_built(tmp_path, monke
     monkeypatch.setattr(self_intersections, "kernels_cached", lambda: True)
     batch_run.run_batch(paths, lambda _p: options, jobs=1, timeout=60)
     assert loads == [True]
+
+
+def test_the_run_plan_reaches_the_workers(monkeypatch) -> None:
+    """Each worker analyses as the run's plan says, handed to it (no environment variable
+    or module global): a run of one file gives that file the run's -j threads, a run of
+    several files one thread each, and every worker the plan's folders and limit."""
+    import multiprocessing
+
+    import pytest
+
+    from meshcheck.batch import run as batch_run
+    from meshcheck.batch import work
+    from meshcheck.runner import error_report
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("the spy reaches the workers through fork")
+
+    def spy(path, options, plan):
+        said = f"{plan.threads} {plan.view_dir} {plan.thumbnail_dir} {plan.memory_limit}"
+        return error_report(path, "MC090", said, options)
+
+    monkeypatch.setattr(work, "check_one", spy)
+    plan = work.RunPlan(view_dir="/v", thumbnail_dir="/t", memory_limit=0)
+    one = batch_run.run_batch(["a.obj"], lambda _p: CheckOptions(), 2, 60, plan)
+    assert [r.error["message"] for r in one] == ["2 /v /t 0"]
+    two = batch_run.run_batch(["a.obj", "b.obj"], lambda _p: CheckOptions(), 2, 60, plan)
+    assert [r.error["message"] for r in two] == ["1 /v /t 0"] * 2

@@ -26,11 +26,11 @@ pytestmark = pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /
 SLOW_CHECK = (
     "import pathlib, time, meshcheck.runner as r\n"
     "real = r.analyse_file\n"
-    "def slow(path, options, data=None, keep=None):\n"
+    "def slow(path, options, *args, **kwargs):\n"
     "    if path.endswith('slow.obj'):\n"
     "        pathlib.Path({marker!r}).write_text('working')\n"
     "        time.sleep(300)\n"
-    "    return real(path, options, data, keep)\n"
+    "    return real(path, options, *args, **kwargs)\n"
     "r.analyse_file = slow\n"
     "from meshcheck.cli import main\n"
     "main()\n"

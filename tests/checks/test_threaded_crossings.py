@@ -18,15 +18,14 @@ CASES = sorted(
 )
 
 
-def _record(path: str) -> dict:
-    report = runner.check_path(path, CheckOptions())
+def _record(path: str, threads: int = 1) -> dict:
+    report = runner.check_path(path, CheckOptions(), threads=threads)
     return dataclasses.replace(report, timings=None).to_dict()
 
 
 @pytest.mark.parametrize("path", CASES, ids=lambda p: p.name)
 def test_two_threads_give_the_one_thread_report(path, monkeypatch: pytest.MonkeyPatch) -> None:
     alone = _record(str(path))
-    monkeypatch.setattr(runner, "THREADS", 2)
     monkeypatch.setattr(runner, "THREADED_MIN_FACES", 0)
     started = []
     real = runner._early_crossings
@@ -37,7 +36,7 @@ def test_two_threads_give_the_one_thread_report(path, monkeypatch: pytest.Monkey
         return future
 
     monkeypatch.setattr(runner, "_early_crossings", spy)
-    assert _record(str(path)) == alone
+    assert _record(str(path), threads=2) == alone
     if path.name in STARTS:  # the threaded path really ran where it should
         assert started == STARTS[path.name]
 

@@ -9,6 +9,7 @@ import json
 import os
 import re
 import shutil
+import tempfile
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -16,7 +17,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from meshcheck.batch.work import VIEW_DIR_ENV, check_one
+from meshcheck.batch.work import RunPlan, check_one
 from meshcheck.cli import main
 from meshcheck.options import CheckOptions
 from meshcheck.report import FORMATTERS, formatter, html, summarize
@@ -194,9 +195,18 @@ def test_payload_round_trip(name: str) -> None:
 
 
 def test_cli_page_draws_the_workers_analysis(tmp_path: Path, monkeypatch) -> None:
-    """The CLI's page holds the view the worker kept (same arrays as a fresh analysis),
-    the view folder is gone afterwards and the environment is as it was."""
-    monkeypatch.delenv(VIEW_DIR_ENV, raising=False)
+    """The CLI's page holds the view the worker kept (same arrays as a fresh analysis), the
+    view folder is gone afterwards, and the environment says nothing of it (the run plan
+    carries it)."""
+    environment = dict(os.environ)
+    folders = []
+    real_mkdtemp = tempfile.mkdtemp
+
+    def mkdtemp(*args, **kwargs):
+        folders.append(real_mkdtemp(*args, **kwargs))
+        return folders[-1]
+
+    monkeypatch.setattr(tempfile, "mkdtemp", mkdtemp)
     calls = []
     real = html.load_view
 
@@ -211,7 +221,8 @@ def test_cli_page_draws_the_workers_analysis(tmp_path: Path, monkeypatch) -> Non
     result = CliRunner().invoke(main, ["check", "--format", "html", "-o", str(out), path])
     assert result.exit_code == 1, result.output
     assert calls == [True]
-    assert VIEW_DIR_ENV not in os.environ
+    assert dict(os.environ) == environment
+    assert folders and not any(os.path.exists(f) for f in folders)
     (payload,) = Page(out.read_text(encoding="utf-8")).payloads().values()
     assert_same_view(payload, defect_view(path, CheckOptions()))
 
@@ -219,8 +230,7 @@ def test_cli_page_draws_the_workers_analysis(tmp_path: Path, monkeypatch) -> Non
 def test_kept_view_and_report_match_a_plain_check(tmp_path: Path, monkeypatch) -> None:
     path = str(FIXTURES / "open_box.obj")
     plain = check_path(path, CheckOptions())
-    monkeypatch.setenv(VIEW_DIR_ENV, str(tmp_path))
-    kept = check_one(path, CheckOptions())
+    kept = check_one(path, CheckOptions(), RunPlan(view_dir=str(tmp_path)))
     assert kept.to_dict() == plain.to_dict()
     view = html.load_view(str(tmp_path), kept)
     fresh = defect_view(path, CheckOptions())
