@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -78,8 +79,8 @@ class ConfigSet:
     each file's folder is searched upward for its nearest config, so the answer for a file
     never depends on the folder meshcheck was started from. `primary` (the nearest config of
     the first path given) also supplies the run settings: jobs, timeout, fail-on, include and
-    exclude. `rebase(values)` turns another config's values into that config's base options
-    (the command line still wins); the CLI sets it.
+    exclude. `options_for`'s `rebase(values)` turns another config's values into that
+    config's base options (the command line still wins); the CLI gives it.
     """
 
     def __init__(self, primary: Config, fixed: bool) -> None:
@@ -88,7 +89,6 @@ class ConfigSet:
         self._by_folder: dict[str, Config] = {}
         self._loaded: dict[str | None, Config] = {primary.path: primary}
         self._bases: dict[str | None, CheckOptions] = {}
-        self.rebase: Any = None
 
     @classmethod
     def choose(cls, paths: list[str], explicit: str | None, isolated: bool) -> ConfigSet:
@@ -121,12 +121,19 @@ class ConfigSet:
         return tuple(dict.fromkeys(p for p in paths if p))
 
     def options_for(
-        self, path: str, base: CheckOptions, fixed: frozenset[str] = frozenset()
+        self,
+        path: str,
+        base: CheckOptions,
+        fixed: frozenset[str] = frozenset(),
+        rebase: Callable[[dict[str, Any]], CheckOptions] | None = None,
     ) -> CheckOptions:
+        """The options for `path`: `base` (the primary config under the command line), or,
+        for a file another config governs, `rebase` of that config's values (once per
+        config); then its config's per-file ignores and expectations."""
         config = self.for_file(path)
-        if config.path != self.primary.path and self.rebase is not None:
+        if config.path != self.primary.path and rebase is not None:
             if config.path not in self._bases:
-                self._bases[config.path] = self.rebase(config.values)
+                self._bases[config.path] = rebase(config.values)
             base = self._bases[config.path]
         return config.options_for(path, base, fixed)
 

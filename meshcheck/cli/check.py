@@ -165,7 +165,6 @@ def check(**flags: Any) -> None:
     config = _config(args)
     unreadable = _unreadable_paths(args)
     options = _options_from(args, config.primary.values)
-    config.rebase = lambda values: _options_from(args, values, config.primary.values)
     files = _files(args, config, unreadable)
     refuse_writing_over_inputs([t for t in (args.output, args.write_baseline) if t], files)
     settings = _run_settings(args, config.primary.values, len(files))
@@ -392,7 +391,14 @@ def _run(
     from meshcheck.batch.run import Interrupted
 
     fixed = _cli_fixed(args)
-    options_for = lambda path: config.options_for(path, options, fixed)  # noqa: E731
+
+    def rebase(values: dict[str, Any]) -> CheckOptions:
+        """Another config's values as its files' base options (the flags still win)."""
+        return _options_from(args, values, config.primary.values)
+
+    def options_for(path: str) -> CheckOptions:
+        return config.options_for(path, options, fixed, rebase)
+
     on_result = stream.add if stream else None
     try:
         with terminate_as_interrupt():
