@@ -93,6 +93,9 @@ class FileReport:
     error: dict[str, str] | None = None
     source: dict[str, Any] | None = None
     timings: dict[str, float] | None = None
+    #: with --timings, the peak resident memory (bytes) at the end of each timed stage, since
+    #: the file's read began (Linux; None where it cannot be measured)
+    memory: dict[str, int] | None = None
     verdict: str = ""
     baselined_error: bool = False  # an unreadable file already recorded in the baseline
     #: a container's placed objects, each analysed alone (name, id, transform, verdict, stats,
@@ -141,6 +144,8 @@ class FileReport:
             record["objects"] = list(self.objects)
         if self.timings is not None:
             record["timings"] = self.timings
+        if self.memory is not None:
+            record["memory"] = self.memory
         return record
 
 

@@ -21,19 +21,36 @@ from meshcheck.options import CheckOptions
 @dataclass
 class _Run:
     """How one analysis runs: the threads it may use (`threads`, from the run plan: with two
-    or more the self-intersection test of a big triangle mesh runs beside the topology) and
-    the clock of its stages (kept when `timings`)."""
+    or more the self-intersection test of a big triangle mesh runs beside the topology) and,
+    when `timings`, the clock of its stages and the peak resident memory at the end of each
+    (`core.resident`: since the file's read began; not measured where it cannot be)."""
 
     timings: bool
     threads: int = 1
     marks: dict[str, float] = field(default_factory=dict)
+    peaks: dict[str, int] | None = None
     last: float = field(default_factory=time.perf_counter)
+
+    def __post_init__(self) -> None:
+        if self.timings:
+            from meshcheck.core import resident
+
+            self.peaks = {} if resident.reset_peak() else None
+            self.last = time.perf_counter()
 
     def lap(self, stage: str) -> None:
         if self.timings:
             now = time.perf_counter()
             self.marks[stage] = round(now - self.last, 6)
-            self.last = now
+            if self.peaks is not None:
+                from meshcheck.core import resident
+
+                peak = resident.peak_bytes()
+                if peak is None:
+                    self.peaks = None
+                else:
+                    self.peaks[stage] = peak
+            self.last = time.perf_counter()
 
 
 def severity_for(check: Check, options: CheckOptions) -> Severity:
@@ -535,6 +552,7 @@ def _checked(ctx: Any, clock: Any) -> FileReport:
         findings=findings,
         source=_source_dict(ctx.mesh),
         timings=clock.marks if ctx.options.timings else None,
+        memory=clock.peaks if ctx.options.timings else None,
         verdict=verdict(
             ctx.stats,
             findings,

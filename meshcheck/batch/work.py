@@ -96,5 +96,5 @@ def _cached(path: str, options: CheckOptions, cache_dir: str, threads: int) -> F
             pass  # a corrupt entry is ignored, then overwritten
     report = runner.analyse_file(path, options, data, threads=threads)
     if report.error is None or report.error["code"] != "MC090":
-        cache.put(cache_dir, entry, replace(report, timings=None).to_dict())
+        cache.put(cache_dir, entry, replace(report, timings=None, memory=None).to_dict())
     return report

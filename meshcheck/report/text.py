@@ -156,7 +156,8 @@ def _summary_table(reports: Sequence[Any], summary: dict[str, Any]) -> list[str]
     if timed:
         rows.append("slowest files:")
         for r in sorted(timed, key=lambda r: -sum(r.timings.values()))[:5]:
-            rows.append(f"  {sum(r.timings.values()):8.3f} s  {printable(r.path)}")
+            peak = f"  peak {max(r.memory.values()) / 2**20:7.1f} MiB" if r.memory else ""
+            rows.append(f"  {sum(r.timings.values()):8.3f} s{peak}  {printable(r.path)}")
     return rows
 
 
