@@ -202,6 +202,20 @@ apart(Py_buffer *out, Py_buffer *in, const char *out_name, const char *in_name)
     return 0;
 }
 
+/* Two output buffers apart from each of the n inputs and from each other (`apart`). */
+static int
+pair_apart(Py_buffer *a, const char *a_name, Py_buffer *b, const char *b_name, Py_buffer **ins,
+           const char **in_names, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (apart(a, ins[i], a_name, in_names[i]) < 0 ||
+            apart(b, ins[i], b_name, in_names[i]) < 0) {
+            return -1;
+        }
+    }
+    return apart(b, a, b_name, a_name);
+}
+
 typedef struct {
     int64_t key;
     int64_t pos;
@@ -3114,13 +3128,7 @@ bvh_shrink(PyObject *self, PyObject *args)
     Py_buffer *ins[] = {&pk, &st, &lf, &ce, &un, &ra, &co, &pb, &nb, &rb, &ub, &fb, &db};
     const char *in_names[] = {"packed", "starts", "leaf_faces", "centre", "unit",
                               "radius", "corners", "p", "n", "r", "upper", "floor", "done"};
-    for (int i = 0; i < 13; i++) {
-        if (apart(&ro, ins[i], "out radius", in_names[i]) < 0 ||
-            apart(&cto, ins[i], "out contact", in_names[i]) < 0) {
-            goto done;
-        }
-    }
-    if (apart(&ro, &cto, "out radius", "out contact") < 0) {
+    if (pair_apart(&ro, "out radius", &cto, "out contact", ins, in_names, 13) < 0) {
         goto done;
     }
     int64_t n_top = t.starts[t.levels] - t.starts[t.levels - 1];
@@ -3301,13 +3309,7 @@ bvh_disks(PyObject *self, PyObject *args)
     }
     Py_buffer *ins[] = {&cb, &sb, &nb, &bb};
     const char *in_names[] = {"corners", "corner_sum", "area_normal", "begin"};
-    for (int i = 0; i < 4; i++) {
-        if (apart(&fo, ins[i], "out frame", in_names[i]) < 0 ||
-            apart(&so, ins[i], "out size", in_names[i]) < 0) {
-            goto done;
-        }
-    }
-    if (apart(&so, &fo, "out size", "out frame") < 0) {
+    if (pair_apart(&fo, "out frame", &so, "out size", ins, in_names, 4) < 0) {
         goto done;
     }
     const double *K = (const double *)cb.buf, *A = (const double *)nb.buf;
