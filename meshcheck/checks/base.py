@@ -17,8 +17,12 @@ from typing import TYPE_CHECKING, Any
 from meshcheck.model import Diagnostic, Severity
 
 if TYPE_CHECKING:
+    import numpy as np
+
+    from meshcheck.core.crossings import Crossings
     from meshcheck.core.geometry import Geometry
     from meshcheck.core.mesh import Mesh
+    from meshcheck.core.polygons import PolygonTopology
     from meshcheck.core.topology import Topology
     from meshcheck.core.weld import Weld
     from meshcheck.options import CheckOptions
@@ -92,57 +96,64 @@ class Context:
     geom: Geometry
     options: CheckOptions
     stats: dict[str, Any]
-    analysed_faces: Any  # (F_t,) triangle index (in mesh.faces) of each analysed face
-    degenerate_faces: Any  # triangle indices repeating a vertex after the weld
-    duplicate_faces: Any  # analysed-face ids repeating an earlier face's vertex set
-    zero_area: Any  # (F_t,) bool over analysed faces
-    file_vertex: Any  # (V_welded,) first file vertex id of each welded vertex
+    analysed_faces: np.ndarray  # (F_t,) triangle index (in mesh.faces) of each analysed face
+    degenerate_faces: np.ndarray  # triangle indices repeating a vertex after the weld
+    duplicate_faces: np.ndarray  # analysed-face ids repeating an earlier face's vertex set
+    zero_area: np.ndarray  # (F_t,) bool over analysed faces
+    file_vertex: np.ndarray  # (V_welded,) first file vertex id of each welded vertex
     cache: dict[str, Any] = field(default_factory=dict)
     # A polygon mesh's topology holds virtual vertices (ids from n_real on, see
     # meshcheck.core.polygons) and its geometry is measured on the fan triangles, another face
     # list; for a triangle mesh these default to the topology's own.
-    geometry_faces: Any = None  # (F_g,) triangle index (in mesh.faces) of each measured face
-    geometry_component: Any = None  # (F_g,) component of each measured face (-1: none)
-    points: Any = None  # (V_topo, 3) positions of the topology's vertices
+    geometry_faces: np.ndarray | None = None  # (F_g,) triangle index (in mesh.faces) of each
+    # measured face
+    geometry_component: np.ndarray | None = None  # (F_g,) component of each measured face
+    points: np.ndarray | None = None  # (V_topo, 3) positions of the topology's vertices
     n_real: int | None = None  # welded vertices (the rest are virtual)
-    polygon_shape: Any = None  # meshcheck.core.polygons.PolygonTopology of a polygon mesh
-    polygon_of_geometry: Any = None  # (F_g,) polygon of each measured fan triangle
+    polygon_shape: PolygonTopology | None = None  # of a polygon mesh
+    polygon_of_geometry: np.ndarray | None = None  # (F_g,) polygon of each measured triangle
     #: `meshcheck.core.crossings.Crossings` in measured-face ids (a polygon is named by its
     #: first fan triangle); None when the self-intersection test did not run
-    crossings: Any = None
+    crossings: Crossings | None = None
 
     @property
     def real_vertices(self) -> int:
         """How many topology vertices are the file's (welded) vertices."""
         return self.topo.n_vertices if self.n_real is None else self.n_real
 
-    def positions(self) -> Any:
+    def positions(self) -> np.ndarray:
         """Positions of the topology's vertex ids (virtual ones included)."""
         return self.points if self.points is not None else self.mesh.vertices[self.file_vertex]
 
-    def polygon_sides(self) -> Any:
-        """Which topology edges are polygon sides (computed once per file)."""
+    def polygon_sides(self) -> np.ndarray:
+        """Which topology edges are polygon sides (computed once per file; every edge of a
+        triangle mesh is a side)."""
         if "sides" not in self.cache:
-            self.cache["sides"] = self.polygon_shape.side_mask(self.topo.edges)
+            if self.polygon_shape is None:
+                import numpy as np
+
+                self.cache["sides"] = np.ones(self.topo.edges.shape[0], dtype=bool)
+            else:
+                self.cache["sides"] = self.polygon_shape.side_mask(self.topo.edges)
         return self.cache["sides"]
 
-    def measured_component(self) -> Any:
+    def measured_component(self) -> np.ndarray:
         """The component of each measured (geometry) face."""
         if self.geometry_component is not None:
             return self.geometry_component
         return self.topo.face_component
 
-    def geometry_sample(self, geometry_ids: Any) -> tuple[int, ...]:
+    def geometry_sample(self, geometry_ids: np.ndarray) -> tuple[int, ...]:
         """File face numbers for measured-face ids (geometry arrays), sorted and capped."""
         faces = self.analysed_faces if self.geometry_faces is None else self.geometry_faces
         return self.triangle_sample(faces[geometry_ids])
 
-    def face_sample(self, analysed_ids: Any) -> tuple[int, ...]:
+    def face_sample(self, analysed_ids: np.ndarray) -> tuple[int, ...]:
         """File face numbers (polygon records) for analysed-face ids, sorted and capped."""
         triangles = self.analysed_faces[analysed_ids]
         return self.triangle_sample(triangles)
 
-    def triangle_sample(self, triangle_ids: Any) -> tuple[int, ...]:
+    def triangle_sample(self, triangle_ids: np.ndarray) -> tuple[int, ...]:
         import numpy as np
 
         ids = np.asarray(triangle_ids, dtype=np.int64)
@@ -150,7 +161,7 @@ class Context:
             ids = self.mesh.face_source[ids]
         return tuple(int(i) for i in np.unique(ids)[: self.options.sample_size])
 
-    def vertex_sample(self, welded_ids: Any) -> tuple[int, ...]:
+    def vertex_sample(self, welded_ids: np.ndarray) -> tuple[int, ...]:
         """File vertex numbers for welded vertex ids, sorted and capped."""
         import numpy as np
 

@@ -34,12 +34,11 @@ SUMMARY = "Polygons whose outline folds over itself in their own plane (a twiste
 
 
 def run(ctx: Context) -> Iterator[Diagnostic]:
-    shape = ctx.polygon_shape
-    if shape is None or not ctx.geom.finite or ctx.geometry_faces is None:
+    shape, fan_polygon = ctx.polygon_shape, ctx.polygon_of_geometry
+    if shape is None or fan_polygon is None or not ctx.geom.finite or ctx.geometry_faces is None:
         return
     from meshcheck.core.polygons import folded_polygons
 
-    fan_polygon = ctx.polygon_of_geometry
     folded = folded_polygons(
         shape, ctx.positions()[: ctx.real_vertices], fan_polygon, ctx.geom.cross
     )

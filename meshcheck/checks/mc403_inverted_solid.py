@@ -29,11 +29,16 @@ Options:
     None.
 """
 
+from __future__ import annotations
+
 from collections.abc import Iterator
-from typing import Any
+from typing import TYPE_CHECKING
 
 from meshcheck.checks.base import Context, plural
 from meshcheck.model import Diagnostic
+
+if TYPE_CHECKING:
+    from meshcheck.core.nesting import Plan
 
 CODE = "MC403"
 NAME = "inverted-solid"
@@ -42,7 +47,7 @@ SUMMARY = "Closed shells that make the winding number negative (an outer shell w
 FIXABLE = "outward"
 
 
-def shell_plan(ctx: Context) -> Any:
+def shell_plan(ctx: Context) -> Plan | None:
     """The winding-rule plan of the file's closed shells (computed once per file), or None."""
     if "shell_plan" in ctx.cache:
         return ctx.cache["shell_plan"]

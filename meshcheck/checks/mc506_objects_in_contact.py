@@ -35,10 +35,15 @@ from __future__ import annotations
 import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 from meshcheck.checks.base import Context
 from meshcheck.model import Diagnostic
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from meshcheck.core.mesh import Part
 
 CODE = "MC506"
 NAME = "objects-in-contact"
@@ -70,7 +75,7 @@ class PlacedObject:
     n_faces: int
 
 
-def placed_objects(parts: Sequence[Any]) -> list[PlacedObject]:
+def placed_objects(parts: Sequence[Part]) -> list[PlacedObject]:
     """The merged mesh's parts (`meshcheck.core.mesh.Part`) grouped into placed objects:
     consecutive parts of one glTF mesh placement (same ident but for the primitive) are one
     object; every other part is an object of its own. A loop over parts, not elements."""
@@ -123,7 +128,7 @@ def label(obj: PlacedObject) -> str:
     return f"{obj.name} ({obj.ident})"
 
 
-def contact_pairs(ctx: Context, objects: Sequence[PlacedObject]) -> tuple[Any, int]:
+def contact_pairs(ctx: Context, objects: Sequence[PlacedObject]) -> tuple[np.ndarray, int]:
     """((K, 2) int64 sorted unique pairs of object indices whose faces meet, face pairs
     between objects) from the build's crossing answer (`ctx.crossings`: measured faces of the
     merged mesh, each object welded apart, so faces of two objects share no vertex and any
