@@ -27,11 +27,9 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"(package)", "__main__"}),
 )
 
-#: upward edges that exist today, each a debt of issue 26 item 1 (the analysis as a plain
-#: function that knows nothing of caches or pictures)
-KNOWN_UPWARD = {
-    ("batch", "(package)"): "the cache fingerprint hashes the installed package's files",
-}
+#: upward edges that exist today, each with the reason (issue 26 paid the last three: the
+#: runner no longer imports the batch or the report layer, nor the cache the package)
+KNOWN_UPWARD: dict[tuple[str, str], str] = {}
 
 
 def _part(module: str) -> str:
@@ -46,7 +44,9 @@ def _edges() -> set[tuple[str, str]]:
         module = module.removesuffix(".__init__")
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             names = []
-            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if isinstance(node, ast.ImportFrom) and node.module == "meshcheck" and not node.level:
+                names = [f"meshcheck.{alias.name}" for alias in node.names]  # its submodules
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
                 names = [node.module]
             elif isinstance(node, ast.Import):
                 names = [alias.name for alias in node.names]

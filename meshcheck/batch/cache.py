@@ -130,11 +130,11 @@ def _code_fingerprint() -> str:
     A package that is not a plain folder (a zip import) or a file that cannot be read gives a
     fingerprint of its own to this process: no report is reused, which only costs time.
     """
-    import meshcheck
-
-    if not meshcheck.__file__:
-        return secrets.token_hex(32)  # a namespace package: no folder to read
-    root = os.path.dirname(os.path.abspath(meshcheck.__file__))
+    # the package folder is the one above this module's (meshcheck/batch/cache.py): found
+    # from here, without importing the package from below it
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    if not os.path.isfile(os.path.join(root, "__init__.py")):
+        return secrets.token_hex(32)  # not a plain package folder: nothing is reused
     digest = hashlib.sha256(b"meshcheck-code/v1\0")
     files: list[tuple[str, str]] = []
     for folder, folders, names in os.walk(root):
