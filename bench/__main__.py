@@ -15,7 +15,7 @@ import shlex
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -197,6 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     single: list[Measurement] = []
     profiles: dict[str, dict[str, float]] = {}
     timings_supported = True
+    memory: dict[str, tuple[dict[str, int], int]] = {}  # case -> (stage peaks, triangles)
     mc_tool = next((t for t in tools if t.name == "meshcheck"), None)
     for mesh in cases:
         got = time_jobs(
@@ -228,6 +229,9 @@ def main(argv: list[str] | None = None) -> int:
             if prof.ok and stages:
                 # the same process's wall, so the stages and the rest add up to it
                 profiles[f"{mesh.fmt} {mesh.label}"] = {**stages, "_wall": prof.runs[0].wall}
+                peaks = (prof.answers or {}).get("memory")
+                if peaks:
+                    memory[f"{mesh.fmt} {mesh.label}"] = (peaks, mesh.expected.triangles)
             else:
                 timings_supported = False
                 log("    (no `timings` object from meshcheck --timings; skipping stage profiles)")
@@ -287,6 +291,7 @@ def main(argv: list[str] | None = None) -> int:
         batch=batch_ms,
         batch_single=batch_single,
         batch_files=len(batch[1]) if batch else 0,
+        memory=memory,
     )
     results = render(args, outcome, log)
     results["elapsed_s"] = time.perf_counter() - t_start
@@ -311,6 +316,8 @@ class Outcome:
     batch: list[Measurement]
     batch_single: dict[str, Measurement]
     batch_files: int
+    #: case -> (meshcheck's peak resident bytes at the end of each stage, triangles)
+    memory: dict[str, tuple[dict[str, int], int]] = field(default_factory=dict)
 
 
 def render(args: argparse.Namespace, o: Outcome, log: Callable[[str], None]) -> dict[str, Any]:
@@ -338,6 +345,11 @@ def render(args: argparse.Namespace, o: Outcome, log: Callable[[str], None]) -> 
         heads, rows = report.stage_rows(o.profiles)
         log("\n== meshcheck stage profile (--timings)\n" + report.text_table(heads, rows))
         md += ["### meshcheck stage profile (`--timings`)", "", report.md_table(heads, rows), ""]
+    if o.memory:
+        heads, rows = report.memory_rows(o.memory)
+        log("\n== meshcheck peak memory by stage (--timings)\n" + report.text_table(heads, rows))
+        md += ["### meshcheck peak memory by stage (`--timings`)", "", report.md_table(heads, rows)]
+        md += [""]
     if o.batch:
         n = o.batch_files
         heads, rows = report.batch_rows(o.batch, o.batch_single, n)
@@ -357,6 +369,7 @@ def render(args: argparse.Namespace, o: Outcome, log: Callable[[str], None]) -> 
         "args": {k: str(v) for k, v in vars(args).items()},
         "single": [m.to_json() for m in o.single],
         "stage_profiles": o.profiles,
+        "stage_memory": {case: peaks for case, (peaks, _) in o.memory.items()},
         "batch": [m.to_json() for m in o.batch],
         "batch_single_file": [m.to_json() for m in o.batch_single.values()],
     }

@@ -173,6 +173,22 @@ def stage_rows(profiles: dict[str, dict[str, float]]) -> tuple[list[str], list[l
     return heads, rows
 
 
+def memory_rows(
+    memory: dict[str, tuple[dict[str, int], int]],
+) -> tuple[list[str], list[list[str]]]:
+    """meshcheck's peak resident memory at the end of each stage (`--timings`' `memory`),
+    what the stage added to the peak, and the peak per triangle."""
+    heads = ["case", "stage", "peak MiB", "added MiB", "peak B/triangle"]
+    rows = []
+    for case, (peaks, triangles) in memory.items():
+        before = 0
+        for stage, peak in peaks.items():
+            per = f"{peak / triangles:.0f}" if triangles else "—"
+            rows.append([case, stage, f"{peak / 2**20:.0f}", f"{(peak - before) / 2**20:.0f}", per])
+            before = peak
+    return heads, rows
+
+
 def disagreement_lines(ms: list[Measurement], examples: int = 3) -> list[str]:
     """'tool on case: field = X, expected Y' lines; a batch's are grouped by field."""
     out = []

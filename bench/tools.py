@@ -210,6 +210,9 @@ def record_answers(rec: dict) -> Answers:
         got["timings"] = {
             str(k): float(v) for k, v in _flatten(timings) if isinstance(v, int | float)
         }
+    memory = rec.get("memory")
+    if isinstance(memory, dict):  # peak resident bytes at the end of each stage (Linux)
+        got["memory"] = {str(k): int(v) for k, v in memory.items() if isinstance(v, int)}
     codes = [f.get("code") for f in rec.get("findings", []) if isinstance(f, dict)]
     if codes:
         got["findings"] = sorted({c for c in codes if c})
