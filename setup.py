@@ -1,4 +1,4 @@
-"""The optional C kernels (meshcheck/core/_ckernels.c); everything else is in pyproject.toml.
+"""The optional C kernels (meshcheck/core/ckernels/); everything else is in pyproject.toml.
 
 The extension needs only a C compiler and the Python headers (no numpy at build time). It is
 optional: without a compiler the install still succeeds and meshcheck runs the numpy path,
@@ -12,6 +12,10 @@ import sys
 
 from setuptools import Extension, setup
 
+#: the kernels by domain (module.c holds the method table and the init); one shared header of
+#: argument checks (kernel_args.h) and one of the kernels' declarations (kernels.h)
+KERNEL_SOURCES = ("module", "mesh", "crossings", "thickness")
+
 # -ffp-contract=off: no fused multiply-adds, so products and sums round as numpy's do
 FLAGS = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off"]
 
@@ -19,7 +23,8 @@ setup(
     ext_modules=[
         Extension(
             "meshcheck.core._ckernels",
-            ["meshcheck/core/_ckernels.c"],
+            [f"meshcheck/core/ckernels/{name}.c" for name in KERNEL_SOURCES],
+            depends=["meshcheck/core/ckernels/kernel_args.h", "meshcheck/core/ckernels/kernels.h"],
             extra_compile_args=FLAGS,
             optional=os.environ.get("MESHCHECK_REQUIRE_C") != "1",
         )

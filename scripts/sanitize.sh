@@ -9,14 +9,13 @@
 #
 #   bash scripts/sanitize.sh            # from the repository root, in the project's venv
 #   KEEP=1 bash scripts/sanitize.sh     # keep the temporary folder (its path is printed)
-#   SOURCE=old.c bash scripts/sanitize.sh   # sanitize another version of _ckernels.c
+#   SOURCES=old/ bash scripts/sanitize.sh   # sanitize another version of core/ckernels/
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/.." && pwd)
 python=${PYTHON:-python}
 cc=${CC:-gcc}
-source=${SOURCE:-$root/meshcheck/core/_ckernels.c}
-source=$(cd "$(dirname "$source")" && pwd)/$(basename "$source")
+sources=$(cd "${SOURCES:-$root/meshcheck/core/ckernels}" && pwd)
 work=$(mktemp -d "${TMPDIR:-/tmp}/meshcheck-sanitize.XXXXXX")
 if [ "${KEEP:-0}" = 1 ]; then
     echo "sanitize: keeping $work"
@@ -35,7 +34,7 @@ echo "sanitize: building _ckernels with $cc -fsanitize=address,undefined"
 # float-cast-overflow (NaN or out-of-range float to int) is not part of gcc's "undefined"
 "$cc" -shared -fPIC -O1 -g -fno-omit-frame-pointer -ffp-contract=off \
     -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all \
-    -I"$include" "$source" -o "$work/src/meshcheck/core/_ckernels$suffix"
+    -I"$include" -I"$sources" "$sources"/*.c -o "$work/src/meshcheck/core/_ckernels$suffix"
 
 libasan=$("$cc" -print-file-name=libasan.so)
 libubsan=$("$cc" -print-file-name=libubsan.so)

@@ -7,7 +7,8 @@ corner fans, face measures and the locality renumbering — in one or two passes
 
 One compiled build, checked against the reference:
 
-- C (`_ckernels.c`, compiled by setuptools at install time; binary wheels carry it): imports
+- C (`core/ckernels/*.c`, one extension `_ckernels` compiled by setuptools at install time;
+  binary wheels carry it): imports
   in about a millisecond and never compiles at run time, so it serves every array of
   `MIN_ELEMENTS_C` rows or more;
 - numpy, the reference the tests compare the kernels to, array for array (angle sums to

@@ -944,9 +944,9 @@ _c_tried = False
 
 
 def _c_kernels() -> Any:
-    """The C kernels (meshcheck/core/_ckernels.c), or None when the extension was not built;
-    a build whose filter constants are not predicates.py's is an error (KernelBuildError),
-    never a silent fallback to the numpy path."""
+    """The C kernels (meshcheck/core/ckernels/crossings.c), or None when the extension was
+    not built; a build whose filter constants are not predicates.py's is an error
+    (KernelBuildError), never a silent fallback to the numpy path."""
     global _c_module, _c_tried
     if _c_tried:
         return _c_module

@@ -649,7 +649,7 @@ def _require_c() -> None:
 
 
 def test_every_kernel_has_hostile_cases() -> None:
-    """A kernel added to _ckernels.c must come with its hostile calls here."""
+    """A kernel added to meshcheck/core/ckernels/ must come with its hostile calls here."""
     _require_c()
     from meshcheck.core import _ckernels
 
