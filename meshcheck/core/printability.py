@@ -51,6 +51,13 @@ the leaves each face's own disk, then the exact point–triangle distance. No Py
 over faces, edges or vertices: loops are over depths, rounds and bounded batches. The only
 approximation is the sampling of each face (centroid and edge midpoints).
 
+This numpy code is the reference. The C kernels (meshcheck/core/ckernels/thickness.c) run the
+same rounds one sample at a time, on a few threads: the hierarchy's disks (`bvh_disks`),
+its search (`bvh_frontier`) and the whole shrinking (`bvh_shrink`, a depth-first search per
+ball, the nearer child first). They give the same bits: the same operations in numpy's order
+(its pairwise sums, its einsum order), and of equally near points the first in leaf order,
+as numpy's first minimum. The tests compare both paths.
+
 Overhangs, build volume and cavities are exact (see each function); the build-volume search
 over orientations is a finite one, so "no orientation found" is only certain when the part's
 diameter exceeds the volume's diagonal (which it says).
