@@ -268,8 +268,7 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
     """Weld, topology and geometry of one read Mesh: the Context the checks read."""
     import numpy as np
 
-    from meshcheck.checks.base import Context
-    from meshcheck.core import geometry, stats, topology
+    from meshcheck.core import geometry, topology
     from meshcheck.core.weld import first_vertex_of
 
     welded = _weld(mesh, options)  # a container: each object only within itself
@@ -311,38 +310,15 @@ def _context(path: str, options: CheckOptions, mesh: Any, clock: Any) -> Any:
     else:
         crossing = _crossings(points, tri, geom.finite, options, None, repeats)
     clock.lap("self_intersections")
-    file_stats = stats.compute(
-        mesh,
-        welded,
-        topo,
-        geom,
-        int(degenerate.sum()),
-        int(duplicate.size),
-        zero_area,
-        used_any,
-        crossings=_crossing_counts(crossing),
-    )
-    printing = _print_readiness(mesh, points, tri, geom.finite, file_stats, options)
-    if printing is not None:
-        clock.lap("print_readiness")
-    ctx = Context(
-        path=path,
-        mesh=mesh,
-        weld=welded,
-        topo=topo,
-        geom=geom,
-        options=options,
-        stats=file_stats,
-        analysed_faces=analysed,
-        degenerate_faces=np.flatnonzero(degenerate),
-        duplicate_faces=duplicate,
-        zero_area=zero_area,
-        file_vertex=file_vertex,
-        points=points,
-        crossings=crossing,
-        cache={"print": printing},
-    )
-    return ctx
+    return _assemble(
+        path, options, mesh, welded, clock, topo, geom, (points, tri), crossing,
+        counts=(int(degenerate.sum()), int(duplicate.size), used_any),
+        fields=dict(
+            analysed_faces=analysed, degenerate_faces=np.flatnonzero(degenerate),
+            duplicate_faces=duplicate, zero_area=zero_area, file_vertex=file_vertex,
+            points=points,
+        ),
+    )  # fmt: skip
 
 
 #: triangles from which the self-intersection test is worth a thread of its own (when the run
@@ -451,8 +427,7 @@ def _polygon_context(
     `meshcheck.core.polygons`), geometry on a triangulation inside each polygon."""
     import numpy as np
 
-    from meshcheck.checks.base import Context
-    from meshcheck.core import geometry, stats, topology
+    from meshcheck.core import geometry, topology
     from meshcheck.core.polygons import build, inner_triangulation
     from meshcheck.core.weld import first_vertex_of
 
@@ -484,49 +459,64 @@ def _polygon_context(
     duplicate = shape.first_tri[shape.duplicate_polygons]
     duplicate = duplicate[duplicate >= 0]
     sides = shape.side_mask(topo.edges)
-    file_stats = stats.compute(
-        mesh,
-        welded,
-        topo,
-        geom,
-        int(shape.degenerate_polygons.size),
-        int(duplicate.size),
-        zero_area,
-        used_any,
-        n_real=n_real,
-        polygons=shape.n_polygons,
-        degree=shape.degree(topo.edges[sides]),
-        sides=sides,
-        crossings=_crossing_counts(crossing),
-    )
-    printing = _print_readiness(mesh, points_real, geo_tri, geom.finite, file_stats, options)
-    if printing is not None:
-        clock.lap("print_readiness")
     tri_of_geo = shape.first_tri[polygon_of_geo]
     geo_component = np.where(tri_of_geo >= 0, topo.face_component[np.maximum(tri_of_geo, 0)], -1)
-    ctx = Context(
-        path=path,
-        mesh=mesh,
-        weld=welded,
-        topo=topo,
-        geom=geom,
-        options=options,
-        stats=file_stats,
-        analysed_faces=shape.fan_of_tri,
-        degenerate_faces=shape.first_fan[shape.degenerate_polygons],
-        duplicate_faces=duplicate,
-        zero_area=zero_area,
-        file_vertex=file_vertex,
-        geometry_faces=geo_faces,
-        geometry_component=geo_component,
-        points=np.concatenate([points_real, shape.virtual_points]),
-        n_real=n_real,
-        polygon_shape=shape,
-        polygon_of_geometry=polygon_of_geo,
-        crossings=crossing,
-        cache={"sides": sides, "print": printing},
-    )
-    return ctx
+    return _assemble(
+        path, options, mesh, welded, clock, topo, geom, (points_real, geo_tri), crossing,
+        counts=(int(shape.degenerate_polygons.size), int(duplicate.size), used_any),
+        stats_extra=dict(
+            n_real=n_real, polygons=shape.n_polygons, degree=shape.degree(topo.edges[sides]),
+            sides=sides,
+        ),
+        fields=dict(
+            analysed_faces=shape.fan_of_tri,
+            degenerate_faces=shape.first_fan[shape.degenerate_polygons],
+            duplicate_faces=duplicate, zero_area=zero_area, file_vertex=file_vertex,
+            geometry_faces=geo_faces, geometry_component=geo_component,
+            points=np.concatenate([points_real, shape.virtual_points]), n_real=n_real,
+            polygon_shape=shape, polygon_of_geometry=polygon_of_geo,
+        ),
+        cache={"sides": sides},
+    )  # fmt: skip
+
+
+def _assemble(
+    path: str,
+    options: CheckOptions,
+    mesh: Any,
+    welded: Any,
+    clock: Any,
+    topo: Any,
+    geom: Any,
+    measured: tuple[Any, Any],
+    crossing: Any,
+    counts: tuple[int, int, int],
+    fields: dict[str, Any],
+    stats_extra: dict[str, Any] | None = None,
+    cache: dict[str, Any] | None = None,
+) -> Any:
+    """The one end of both builders (triangle and polygon files): the file's stats, its print
+    readiness on the measured triangles (`measured`: their points and triangles) and the
+    Context the checks read. `counts`: degenerate and repeated faces (or polygons) and the
+    welded vertices any face uses; `fields`, `stats_extra` and `cache`: what the builder's
+    kind of file adds."""
+    from meshcheck.checks.base import Context
+    from meshcheck.core import stats
+
+    degenerate, duplicate, used_any = counts
+    file_stats = stats.compute(
+        mesh, welded, topo, geom, degenerate, duplicate, fields["zero_area"], used_any,
+        crossings=_crossing_counts(crossing), **(stats_extra or {}),
+    )  # fmt: skip
+    points, triangles = measured
+    printing = _print_readiness(mesh, points, triangles, geom.finite, file_stats, options)
+    if printing is not None:
+        clock.lap("print_readiness")
+    return Context(
+        path=path, mesh=mesh, weld=welded, topo=topo, geom=geom, options=options,
+        stats=file_stats, crossings=crossing, cache={**(cache or {}), "print": printing},
+        **fields,
+    )  # fmt: skip
 
 
 def inspect(path: str, options: CheckOptions) -> tuple[FileReport, Any]:
