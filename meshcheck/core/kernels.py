@@ -46,6 +46,13 @@ class KernelBuildError(RuntimeError):
     version of meshcheck (reinstall it)."""
 
 
+def worker_threads() -> int:
+    """Threads a compiled pass may spread over: the CPUs this process may run on, at most 8
+    (the crossing test's and the wall thickness's kernels release the GIL)."""
+    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(allowed or 1, 8))
+
+
 def _setting() -> str:
     return os.environ.get("MESHCHECK_KERNELS", "auto")
 

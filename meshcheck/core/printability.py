@@ -808,7 +808,9 @@ def _compiled_shrink(
             contact[part],
         )  # fmt: skip
 
-    workers = _workers() if count >= _THREADED_SAMPLES else 1
+    from meshcheck.core import kernels
+
+    workers = kernels.worker_threads() if count >= _THREADED_SAMPLES else 1
     if workers == 1:
         run(0, count)
     else:
@@ -819,14 +821,6 @@ def _compiled_shrink(
         with ThreadPoolExecutor(workers) as pool:
             list(pool.map(run, cuts[:-1], cuts[1:]))
     return radius, contact
-
-
-def _workers() -> int:
-    """Threads allowed: the CPUs this process may run on, at most 8."""
-    import os
-
-    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return max(1, min(allowed or 1, 8))
 
 
 def _shrink_on_candidates(

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from meshcheck.core import predicates as pr
+from meshcheck.core.kernels import worker_threads
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
@@ -1050,10 +1051,8 @@ DENSE_CELLS_PER_FACE = 32
 THREADED_FACES = 100_000
 
 
-def _workers() -> int:
-    """Threads allowed: the CPUs this process may run on, at most 8."""
-    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return max(1, min(allowed or 1, 8))
+#: threads allowed (a module name of its own, so that a test can set it)
+_workers = worker_threads
 
 
 def _in_ranges(n: int, fn: Any) -> None:

@@ -201,8 +201,6 @@ def _triangles(
     name: str, points: np.ndarray, triangles: np.ndarray, shade: np.ndarray | None = None
 ) -> Overlay:
     kept = triangles[:MAX_OVERLAY]
-    if shade is not None and shade.shape[0] != triangles.shape[0]:
-        shade = None  # (not one value per triangle: drawn plain rather than wrongly)
     return Overlay(
         name, "triangles", points[kept].astype(np.float32), int(triangles.shape[0]),
         None if shade is None else shade[:MAX_OVERLAY],

@@ -188,6 +188,31 @@ closest_on_triangle(const double *p, const double *a, const double *b, const dou
     }
 }
 
+/* The point x of face f (its corners in `corners`) closest to c, and its squared distance */
+static inline double
+face_distance2(const double *corners, int64_t f, const double *c, double *x)
+{
+    const double *abc = corners + 9 * f;
+    closest_on_triangle(c, abc, abc + 3, abc + 6, x);
+    double e0 = x[0] - c[0], e1 = x[1] - c[1], e2 = x[2] - c[2];
+    return e0 * e0 + e1 * e1 + e2 * e2;
+}
+
+/* The radius of the ball tangent at p (outward unit normal n) whose sphere passes through x,
+ * |p − x|² / (2 n·(p − x)) (as printability._shrink computes it), if it is smaller than r:
+ * 1 and *out, else 0 (a point inside the ball always gives one; rounding may not) */
+static inline int
+ball_through(const double *p, const double *n, const double *x, double r, double *out)
+{
+    double w0 = p[0] - x[0], w1 = p[1] - x[1], w2 = p[2] - x[2];
+    double fresh = (w0 * w0 + w1 * w1 + w2 * w2) / (2.0 * (n[0] * w0 + n[1] * w1 + n[2] * w2));
+    if (!(isfinite(fresh) && fresh >= 0 && fresh < r)) {
+        return 0;
+    }
+    *out = fresh;
+    return 1;
+}
+
 /* The surface point nearest to c among those closer than √limit2, into q with its squared
  * distance in *d2: 1 if there is one, else 0. Depth first, the nearer child first, pruned by
  * the nearest point so far; of equally near points the first in leaf order wins (as the
@@ -247,10 +272,7 @@ bvh_nearest(const bvh *t, const double *corners, const double *c, double limit2,
                 continue;
             }
             double x[3];
-            const double *abc = corners + 9 * f;
-            closest_on_triangle(c, abc, abc + 3, abc + 6, x);
-            double e0 = x[0] - c[0], e1 = x[1] - c[1], e2 = x[2] - c[2];
-            double dist = e0 * e0 + e1 * e1 + e2 * e2;
+            double dist = face_distance2(corners, f, c, x);
             int64_t pos = 4 * node + s;
             if (dist < limit2 && (dist < best || (dist == best && pos < best_pos))) {
                 best = dist;
@@ -512,10 +534,7 @@ shrink_on_faces(const double *corners, const double *p, const double *n, double 
         Py_ssize_t kept = 0;
         for (Py_ssize_t i = 0; i < count; i++) {
             double x[3];
-            const double *abc = corners + 9 * faces[i];
-            closest_on_triangle(c, abc, abc + 3, abc + 6, x);
-            double e0 = x[0] - c[0], e1 = x[1] - c[1], e2 = x[2] - c[2];
-            double dist = e0 * e0 + e1 * e1 + e2 * e2;
+            double dist = face_distance2(corners, faces[i], c, x);
             if (dist < limit2) {
                 faces[kept++] = faces[i];
                 if (dist < best) { /* the first of equally near points */
@@ -528,13 +547,9 @@ shrink_on_faces(const double *corners, const double *p, const double *n, double 
         if (count == 0) {
             break;
         }
-        double w0 = p[0] - x_best[0], w1 = p[1] - x_best[1], w2 = p[2] - x_best[2];
-        double fresh =
-            (w0 * w0 + w1 * w1 + w2 * w2) / (2.0 * (n[0] * w0 + n[1] * w1 + n[2] * w2));
-        if (!(isfinite(fresh) && fresh >= 0 && fresh < *r)) {
+        if (!ball_through(p, n, x_best, *r, r)) {
             break;
         }
-        *r = fresh;
         q[0] = x_best[0], q[1] = x_best[1], q[2] = x_best[2];
         touched = 1;
     }
@@ -638,13 +653,10 @@ bvh_shrink(PyObject *self, PyObject *args)
                 empty = !bvh_nearest(&t, corners, p_minus(p, n, r, c_buf), within * within, x,
                                      &d2, stack);
                 if (!empty) {
-                    double w0 = p[0] - x[0], w1 = p[1] - x[1], w2 = p[2] - x[2];
-                    double fresh = (w0 * w0 + w1 * w1 + w2 * w2) /
-                                   (2.0 * (n[0] * w0 + n[1] * w1 + n[2] * w2));
-                    if (!(isfinite(fresh) && fresh >= 0 && fresh < r)) {
+                    if (!ball_through(p, n, x, r, &r)) {
                         break; /* (rounding only: a point inside always shrinks the ball) */
                     }
-                    r = fresh, upper = 1;
+                    upper = 1;
                     q[0] = x[0], q[1] = x[1], q[2] = x[2];
                     if (r <= floor_of[s]) {
                         break;
